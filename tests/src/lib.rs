@@ -1,0 +1,1 @@
+//! Integration tests of PIPER across crates and processes live in `tests/`.
