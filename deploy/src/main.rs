@@ -1,1 +1,35 @@
-fn main() {}
+//! `piper`: the one user-facing command of PIPER.
+
+mod oracle_cmd;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// PIPER — physics-informed reinforcement learning for robot manipulation.
+#[derive(Parser)]
+#[command(name = "piper", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Evaluate the dynamics oracle (M, bias, gravity, passive forces) of a
+    /// MuJoCo MJCF or URDF model at given states; JSON in, JSON out on stdout.
+    Oracle(oracle_cmd::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Oracle(args) => oracle_cmd::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("piper: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

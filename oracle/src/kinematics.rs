@@ -4,8 +4,8 @@
 use crate::data::Data;
 use crate::error::{Result, check_vector};
 use crate::model::{JointKind, Model};
-use crate::spatial::{Inertia, Motion};
-use nalgebra::{Quaternion, Unit, UnitQuaternion, Vector3};
+use crate::spatial::{Inertia, Motion, mul3, rotate_symmetric};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// Computes every world frame of `qpos` into `data`: `xpos`, `xquat`, `xmat`,
 /// `xipos`, `xanchor`, `xaxis`, `site_xpos`, `site_xmat`, `cinert`, `cdof`.
@@ -29,27 +29,40 @@ pub fn forward(model: &Model, data: &mut Data, qpos: &[f64]) -> Result<()> {
             data.xanchor[j] = xpos;
             data.xaxis[j] = xquat * Vector3::z();
         } else {
-            xpos = data.xpos[p] + data.xquat[p] * body.pos;
-            xquat = data.xquat[p] * body.quat;
+            xpos = data.xpos[p] + mul3(&data.xmat[p], &body.pos);
+            xquat = if body.quat == UnitQuaternion::identity() {
+                data.xquat[p]
+            } else {
+                data.xquat[p] * body.quat
+            };
             for j in joints {
                 let jnt = &model.joints[j];
                 let a = jnt.qpos_adr;
-                let anchor = xquat * jnt.pos + xpos;
-                let axis = xquat * jnt.axis;
+                let centred = jnt.pos == Vector3::zeros();
+                let anchor = if centred {
+                    xpos
+                } else {
+                    xquat * jnt.pos + xpos
+                };
                 data.xanchor[j] = anchor;
-                data.xaxis[j] = axis;
+                data.xaxis[j] = xquat * jnt.axis;
                 match jnt.kind {
-                    JointKind::Slide => xpos += axis * (qpos[a] - model.qpos0[a]),
+                    JointKind::Slide => xpos += data.xaxis[j] * (qpos[a] - model.qpos0[a]),
                     JointKind::Hinge => {
-                        let angle = qpos[a] - model.qpos0[a];
-                        let local =
-                            UnitQuaternion::from_axis_angle(&Unit::new_unchecked(jnt.axis), angle);
-                        xquat *= local;
-                        xpos = anchor - xquat * jnt.pos;
+                        let (s, c) = (0.5 * (qpos[a] - model.qpos0[a])).sin_cos();
+                        let v = jnt.axis * s;
+                        xquat = UnitQuaternion::new_unchecked(
+                            xquat.into_inner() * Quaternion::new(c, v.x, v.y, v.z),
+                        );
+                        if !centred {
+                            xpos = anchor - xquat * jnt.pos;
+                        }
                     }
                     JointKind::Ball => {
                         xquat *= normalized_quat(&qpos[a..a + 4]);
-                        xpos = anchor - xquat * jnt.pos;
+                        if !centred {
+                            xpos = anchor - xquat * jnt.pos;
+                        }
                     }
                     // A free joint is the only joint of its body (checked when
                     // the model is compiled): handled above.
@@ -62,10 +75,13 @@ pub fn forward(model: &Model, data: &mut Data, qpos: &[f64]) -> Result<()> {
         data.xpos[b] = xpos;
         data.xquat[b] = xquat;
         data.xmat[b] = xmat;
-        let com = xpos + xmat * body.ipos;
+        let com = xpos + mul3(&xmat, &body.ipos);
         data.xipos[b] = com;
-        let i_world = xmat * body.inertia * xmat.transpose();
-        data.cinert[b] = Inertia::from_com(body.mass, &com, &i_world);
+        data.cinert[b] = if body.mass > 0.0 {
+            Inertia::from_com(body.mass, &com, &rotate_symmetric(&xmat, &body.inertia))
+        } else {
+            Inertia::default()
+        };
     }
     for (s, site) in model.sites.iter().enumerate() {
         let b = site.body;

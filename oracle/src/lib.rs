@@ -1,9 +1,11 @@
-//! PIPER's dynamics oracle: a robot's MuJoCo MJCF (or URDF) file parsed into an
-//! immutable [`Model`], a reusable [`Data`] workspace, and the rigid-body
-//! algorithms as plain functions over `(&Model, &mut Data, q, q̇)`:
+//! PIPER's dynamics oracle: a robot's MuJoCo MJCF ([`mjcf`]) or URDF
+//! ([`urdf`]) file parsed into the same immutable [`Model`], a reusable
+//! [`Data`] workspace, and the rigid-body algorithms as plain functions over
+//! `(&Model, &mut Data, q, q̇)`:
 //!
 //! | function | computes | MuJoCo |
 //! |---|---|---|
+//! | [`mjcf::load`], [`urdf::load`], [`load`] | [`Model`] from MJCF / URDF (URDF semantics as MuJoCo after PR #3560, `fusestatic="false"`) | `mj_loadXML` |
 //! | [`kinematics::forward`] | body/site frames, `cinert`, `cdof` | `mj_kinematics` + `mj_comPos` |
 //! | [`crba::mass_matrix`] | M(q) incl. armature | `mj_crb` + `mj_fullM` |
 //! | [`rnea::bias`] | C(q,q̇)q̇ + G(q) | `qfrc_bias` |
@@ -18,6 +20,7 @@
 //! ball joint coordinates), so results compare entry by entry. f64 throughout;
 //! nothing allocates after [`Data::new`].
 
+mod compile_common;
 pub mod configuration;
 pub mod crba;
 pub mod data;
@@ -30,6 +33,7 @@ pub mod model;
 pub mod passive;
 pub mod rnea;
 pub mod spatial;
+pub mod urdf;
 
 pub use data::Data;
 pub use error::{OracleError, Result};
@@ -44,4 +48,17 @@ pub fn evaluate(model: &Model, data: &mut Data, qpos: &[f64], qvel: &[f64]) -> R
     rnea::bias(model, data, qvel)?;
     rnea::gravity(model, data);
     passive::passive(model, data, qpos, qvel)
+}
+
+/// Loads a model file: MJCF, or URDF when the extension is `.urdf`.
+pub fn load(path: impl AsRef<std::path::Path>) -> Result<Model> {
+    let path = path.as_ref();
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+    {
+        urdf::load(path)
+    } else {
+        mjcf::load(path)
+    }
 }

@@ -1,6 +1,10 @@
 //! Recursive Newton–Euler with q̈ = 0: bias forces C(q,q̇)q̇ + G(q) (MuJoCo
 //! `mj_rne` with `flg_acc = 0`, i.e. `qfrc_bias`), gravity alone, and Ṁq̇.
 
+// Dof loops index several per-dof arrays (cdof, cdof_dot, qvel) in step;
+// index ranges read clearer than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 use crate::data::Data;
 use crate::error::{Result, check_vector};
 use crate::model::{JointKind, Model};

@@ -40,6 +40,38 @@ pub struct Inertia {
     pub rot: Matrix3<f64>,
 }
 
+/// `r · i · rᵀ` for a symmetric `i`, written out (nalgebra's generic 3×3
+/// product is not inlined on the hot path).
+#[inline]
+pub fn rotate_symmetric(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
+    // t = r · i
+    let mut t = [[0.0; 3]; 3];
+    for (a, row) in t.iter_mut().enumerate() {
+        for (b, v) in row.iter_mut().enumerate() {
+            *v = r[(a, 0)] * i[(0, b)] + r[(a, 1)] * i[(1, b)] + r[(a, 2)] * i[(2, b)];
+        }
+    }
+    let mut out = Matrix3::zeros();
+    for a in 0..3 {
+        for b in a..3 {
+            let v = t[a][0] * r[(b, 0)] + t[a][1] * r[(b, 1)] + t[a][2] * r[(b, 2)];
+            out[(a, b)] = v;
+            out[(b, a)] = v;
+        }
+    }
+    out
+}
+
+/// `m · v` for a 3×3 matrix, written out.
+#[inline]
+pub fn mul3(m: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        m[(0, 0)] * v.x + m[(0, 1)] * v.y + m[(0, 2)] * v.z,
+        m[(1, 0)] * v.x + m[(1, 1)] * v.y + m[(1, 2)] * v.z,
+        m[(2, 0)] * v.x + m[(2, 1)] * v.y + m[(2, 2)] * v.z,
+    )
+}
+
 impl Motion {
     /// The zero motion.
     pub const ZERO: Motion = Motion {
@@ -160,7 +192,7 @@ impl Inertia {
     #[inline]
     pub fn mul(&self, m: &Motion) -> Force {
         Force {
-            ang: self.rot * m.ang + self.h.cross(&m.lin),
+            ang: mul3(&self.rot, &m.ang) + self.h.cross(&m.lin),
             lin: m.lin * self.mass - self.h.cross(&m.ang),
         }
     }

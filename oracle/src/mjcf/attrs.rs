@@ -108,7 +108,7 @@ pub(crate) struct Angles {
 
 impl Angles {
     /// An angle in the model's unit, in radians.
-    pub fn to_rad(&self, a: f64) -> f64 {
+    pub fn to_rad(self, a: f64) -> f64 {
         if self.degree { a.to_radians() } else { a }
     }
 }

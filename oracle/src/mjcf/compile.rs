@@ -7,6 +7,7 @@ use super::defaults::{Defaults, View};
 use super::geom_inertia::{self, Part};
 use super::schema;
 use super::tree::Element;
+use crate::compile_common::{self as common, FRICTION, SOLIMP, SOLREF};
 use crate::error::{OracleError, Result};
 use crate::model::*;
 use nalgebra::{Matrix3, SymmetricEigen, UnitQuaternion, Vector3};
@@ -86,26 +87,18 @@ pub(crate) fn compile(root: &Element, source: Arc<PathBuf>) -> Result<Model> {
     let s = settings(section("compiler"))?;
     let defaults_els: Vec<&Element> = section("default").collect();
     let defaults = Defaults::parse(&defaults_els)?;
+    let worldbodies: Vec<&Element> = section("worldbody").collect();
+    let world_loc = worldbodies
+        .first()
+        .map(|w| w.loc.clone())
+        .unwrap_or_else(|| Location {
+            file: source.clone(),
+            line: 1,
+        });
     let mut b = Builder {
         defaults: &defaults,
         s,
-        m: Model {
-            source,
-            opt: Options::default(),
-            bodies: Vec::new(),
-            joints: Vec::new(),
-            dofs: Vec::new(),
-            geoms: Vec::new(),
-            sites: Vec::new(),
-            meshes: Vec::new(),
-            actuators: Vec::new(),
-            equalities: Vec::new(),
-            excludes: Vec::new(),
-            nq: 0,
-            nv: 0,
-            qpos0: Vec::new(),
-            qpos_spring: Vec::new(),
-        },
+        m: common::new_model(source, world_loc),
         mesh_ids: HashMap::new(),
     };
     for el in section("option") {
@@ -114,7 +107,7 @@ pub(crate) fn compile(root: &Element, source: Arc<PathBuf>) -> Result<Model> {
     for el in section("asset") {
         b.assets(el)?;
     }
-    b.world(&section("worldbody").collect::<Vec<_>>())?;
+    b.world(&worldbodies)?;
     for el in section("actuator") {
         b.actuators(el)?;
     }
@@ -124,7 +117,7 @@ pub(crate) fn compile(root: &Element, source: Arc<PathBuf>) -> Result<Model> {
     for el in section("contact") {
         b.contacts(el)?;
     }
-    b.finish()
+    common::finish(b.m)
 }
 
 fn settings<'e>(compilers: impl Iterator<Item = &'e Element>) -> Result<Settings> {
@@ -161,25 +154,17 @@ fn settings<'e>(compilers: impl Iterator<Item = &'e Element>) -> Result<Settings
                     }
                 }
                 "autolimits" => s.autolimits = boolean(el, k, v)?,
-                "coordinate" => {
-                    if keyword(el, k, v, &["local", "global"])? == "global" {
-                        return Err(el.error("coordinate=\"global\" is not supported"));
-                    }
+                "coordinate" if keyword(el, k, v, &["local", "global"])? == "global" => {
+                    return Err(el.error("coordinate=\"global\" is not supported"));
                 }
-                "boundmass" | "boundinertia" => {
-                    if scalar(el, k, v)? != 0.0 {
-                        return Err(el.error(format!("attribute '{k}' is not supported")));
-                    }
+                "boundmass" | "boundinertia" if scalar(el, k, v)? != 0.0 => {
+                    return Err(el.error(format!("attribute '{k}' is not supported")));
                 }
-                "settotalmass" => {
-                    if scalar(el, k, v)? > 0.0 {
-                        return Err(el.error("attribute 'settotalmass' is not supported"));
-                    }
+                "settotalmass" if scalar(el, k, v)? > 0.0 => {
+                    return Err(el.error("attribute 'settotalmass' is not supported"));
                 }
-                "balanceinertia" | "fusestatic" => {
-                    if boolean(el, k, v)? {
-                        return Err(el.error(format!("{k}=\"true\" is not supported")));
-                    }
+                "balanceinertia" | "fusestatic" if boolean(el, k, v)? => {
+                    return Err(el.error(format!("{k}=\"true\" is not supported")));
                 }
                 "inertiagrouprange" => {
                     let r = fixed::<2>(el, k, v)?;
@@ -213,17 +198,13 @@ impl Builder<'_> {
                     self.m.opt.timestep = t;
                 }
                 "gravity" => self.m.opt.gravity = Vector3::from(fixed::<3>(el, k, v)?),
-                "density" | "viscosity" => {
-                    if scalar(el, k, v)? != 0.0 {
-                        return Err(
-                            el.error(format!("attribute '{k}': fluid forces are not supported"))
-                        );
-                    }
+                "density" | "viscosity" if scalar(el, k, v)? != 0.0 => {
+                    return Err(
+                        el.error(format!("attribute '{k}': fluid forces are not supported"))
+                    );
                 }
-                "wind" => {
-                    if fixed::<3>(el, k, v)? != [0.0; 3] {
-                        return Err(el.error("attribute 'wind': fluid forces are not supported"));
-                    }
+                "wind" if fixed::<3>(el, k, v)? != [0.0; 3] => {
+                    return Err(el.error("attribute 'wind': fluid forces are not supported"));
                 }
                 _ => {}
             }
@@ -287,31 +268,8 @@ impl Builder<'_> {
         Ok(())
     }
 
+    /// The contents of the `<worldbody>`s (the world body itself exists already).
     fn world(&mut self, worldbodies: &[&Element]) -> Result<()> {
-        let loc = worldbodies
-            .first()
-            .map(|w| w.loc.clone())
-            .unwrap_or_else(|| Location {
-                file: self.m.source.clone(),
-                line: 1,
-            });
-        self.m.bodies.push(Body {
-            name: Some("world".into()),
-            parent: 0,
-            root: 0,
-            pos: Vector3::zeros(),
-            quat: UnitQuaternion::identity(),
-            mass: 0.0,
-            ipos: Vector3::zeros(),
-            inertia: Matrix3::zeros(),
-            mocap: false,
-            joint_start: 0,
-            joint_count: 0,
-            dof_start: 0,
-            dof_count: 0,
-            dof_chain_end: None,
-            loc,
-        });
         let mut items = Vec::new();
         for w in worldbodies {
             if let Some((k, _)) = w.attrs.first() {
@@ -371,36 +329,23 @@ impl Builder<'_> {
             Some(t) => boolean(el, "mocap", t)?,
             None => false,
         };
-        if let Some(t) = v.get("gravcomp") {
-            if scalar(el, "gravcomp", t)? != 0.0 {
-                return Err(el.error("attribute 'gravcomp' is not supported"));
-            }
+        if let Some(t) = v.get("gravcomp")
+            && scalar(el, "gravcomp", t)? != 0.0
+        {
+            return Err(el.error("attribute 'gravcomp' is not supported"));
         }
         if mocap && parent != 0 {
             return Err(el.error("a mocap body must be a child of the world"));
         }
-        let id = self.m.bodies.len();
-        self.m.bodies.push(Body {
-            name: el.own("name").map(str::to_string),
+        let id = common::add_body(
+            &mut self.m,
+            el.own("name").map(str::to_string),
             parent,
-            root: if parent == 0 {
-                id
-            } else {
-                self.m.bodies[parent].root
-            },
-            pos: pose.pos,
-            quat: pose.quat,
-            mass: 0.0,
-            ipos: Vector3::zeros(),
-            inertia: Matrix3::zeros(),
-            mocap,
-            joint_start: self.m.joints.len(),
-            joint_count: 0,
-            dof_start: self.m.nv,
-            dof_count: 0,
-            dof_chain_end: None,
-            loc: el.loc.clone(),
-        });
+            pose.pos,
+            pose.quat,
+            el.loc.clone(),
+        );
+        self.m.bodies[id].mocap = mocap;
         let mut items = Vec::new();
         self.collect(el, Pose::IDENTITY, inner, &mut items)?;
         self.contents(id, &items)
@@ -562,8 +507,6 @@ impl Builder<'_> {
                 return Err(el.error("a body can have at most 6 dofs"));
             }
         }
-        let qpos_adr = self.m.nq;
-        let dof_adr = self.m.nv;
         let (q0, qs): (Vec<f64>, Vec<f64>) = match kind {
             JointKind::Free => {
                 let (p, q) = (b.pos, b.quat);
@@ -577,12 +520,12 @@ impl Builder<'_> {
             ),
         };
         let solref_limit = match v.get("solreflimit") {
-            Some(t) => prefix::<2>(el, "solreflimit", t, [0.02, 1.0])?,
-            None => [0.02, 1.0],
+            Some(t) => prefix::<2>(el, "solreflimit", t, SOLREF)?,
+            None => SOLREF,
         };
         let solimp_limit = match v.get("solimplimit") {
-            Some(t) => prefix::<5>(el, "solimplimit", t, [0.9, 0.95, 0.001, 0.5, 2.0])?,
-            None => [0.9, 0.95, 0.001, 0.5, 2.0],
+            Some(t) => prefix::<5>(el, "solimplimit", t, SOLIMP)?,
+            None => SOLIMP,
         };
         let joint = Joint {
             name: v.get("name").map(str::to_string),
@@ -606,29 +549,11 @@ impl Builder<'_> {
             frictionloss: num("frictionloss", 0.0)?,
             solref_limit,
             solimp_limit,
-            qpos_adr,
-            dof_adr,
+            qpos_adr: 0,
+            dof_adr: 0,
             loc: el.loc.clone(),
         };
-        let jid = self.m.joints.len();
-        for _ in 0..kind.nv() {
-            self.m.dofs.push(Dof {
-                body,
-                joint: jid,
-                parent: None,
-                armature: joint.armature,
-                damping: joint.damping,
-                frictionloss: joint.frictionloss,
-            });
-        }
-        self.m.qpos0.extend(q0);
-        self.m.qpos_spring.extend(qs);
-        self.m.nq += kind.nq();
-        self.m.nv += kind.nv();
-        self.m.joints.push(joint);
-        let b = &mut self.m.bodies[body];
-        b.joint_count += 1;
-        b.dof_count += kind.nv();
+        common::add_joint(&mut self.m, joint, &q0, &qs);
         Ok(())
     }
 
@@ -787,7 +712,7 @@ impl Builder<'_> {
             pos: pose.pos,
             quat: pose.quat,
             mass,
-            friction: get3("friction", [1.0, 0.005, 0.0001])?,
+            friction: get3("friction", FRICTION)?,
             condim,
             contype: v
                 .get("contype")
@@ -795,14 +720,12 @@ impl Builder<'_> {
             conaffinity: v
                 .get("conaffinity")
                 .map_or(Ok(1), |t| integer(el, "conaffinity", t))?,
-            solref: v.get("solref").map_or(Ok([0.02, 1.0]), |t| {
-                prefix::<2>(el, "solref", t, [0.02, 1.0])
-            })?,
+            solref: v
+                .get("solref")
+                .map_or(Ok(SOLREF), |t| prefix::<2>(el, "solref", t, SOLREF))?,
             solimp: v
                 .get("solimp")
-                .map_or(Ok([0.9, 0.95, 0.001, 0.5, 2.0]), |t| {
-                    prefix::<5>(el, "solimp", t, [0.9, 0.95, 0.001, 0.5, 2.0])
-                })?,
+                .map_or(Ok(SOLIMP), |t| prefix::<5>(el, "solimp", t, SOLIMP))?,
             margin: v
                 .get("margin")
                 .map_or(Ok(0.0), |t| scalar(el, "margin", t))?,
@@ -969,14 +892,12 @@ impl Builder<'_> {
             let active = v
                 .get("active")
                 .map_or(Ok(true), |t| boolean(el, "active", t))?;
-            let solref = v.get("solref").map_or(Ok([0.02, 1.0]), |t| {
-                prefix::<2>(el, "solref", t, [0.02, 1.0])
-            })?;
+            let solref = v
+                .get("solref")
+                .map_or(Ok(SOLREF), |t| prefix::<2>(el, "solref", t, SOLREF))?;
             let solimp = v
                 .get("solimp")
-                .map_or(Ok([0.9, 0.95, 0.001, 0.5, 2.0]), |t| {
-                    prefix::<5>(el, "solimp", t, [0.9, 0.95, 0.001, 0.5, 2.0])
-                })?;
+                .map_or(Ok(SOLIMP), |t| prefix::<5>(el, "solimp", t, SOLIMP))?;
             if v.get("site1").is_some() || v.get("site2").is_some() {
                 return Err(el.error("site-based equality constraints are not supported"));
             }
@@ -1075,66 +996,10 @@ impl Builder<'_> {
         }
         Ok(())
     }
-
-    /// Dof tree, name uniqueness, and the check that every dof has inertia.
-    fn finish(mut self) -> Result<Model> {
-        let path = self.m.source.as_ref().clone();
-        let model_err = |message: String| OracleError::Model {
-            path: path.clone(),
-            message,
-        };
-        for b in 1..self.m.bodies.len() {
-            let parent = self.m.bodies[b].parent;
-            let mut prev = self.m.bodies[parent].dof_chain_end;
-            let body = &self.m.bodies[b];
-            for d in body.dof_start..body.dof_start + body.dof_count {
-                self.m.dofs[d].parent = prev;
-                prev = Some(d);
-            }
-            self.m.bodies[b].dof_chain_end = prev;
-        }
-        unique(self.m.bodies.iter().map(|b| (&b.name, &b.loc)), "body")?;
-        unique(self.m.joints.iter().map(|j| (&j.name, &j.loc)), "joint")?;
-        unique(self.m.geoms.iter().map(|g| (&g.name, &g.loc)), "geom")?;
-        if let Some(b) = self.m.bodies.iter().find(|b| b.mocap && b.joint_count > 0) {
-            return Err(OracleError::Element {
-                loc: b.loc.clone(),
-                element: "body".into(),
-                message: "a mocap body cannot have joints".into(),
-            });
-        }
-        // Every dof must carry inertia: M(q0) must have a positive diagonal.
-        let mut data = crate::Data::new(&self.m);
-        let q0 = self.m.qpos0.clone();
-        crate::kinematics::forward(&self.m, &mut data, &q0)?;
-        crate::crba::mass_matrix(&self.m, &mut data);
-        for (i, dof) in self.m.dofs.iter().enumerate() {
-            if data.mass_matrix[(i, i)] < 1e-15 {
-                let j = &self.m.joints[dof.joint];
-                return Err(model_err(format!(
-                    "joint '{}' ({}) moves no mass: the bodies it moves are massless \
-                     and it has no armature",
-                    j.name.as_deref().unwrap_or("?"),
-                    j.loc
-                )));
-            }
-        }
-        Ok(self.m)
-    }
 }
 
 fn check_principal(el: &Element, d: &Vector3<f64>) -> Result<()> {
-    if d.iter().any(|&x| x < 0.0) {
-        return Err(el.error("inertia must be positive semi-definite"));
-    }
-    let tol = 1e-12 * d.max().max(1e-300);
-    if d[0] + d[1] < d[2] - tol || d[0] + d[2] < d[1] - tol || d[1] + d[2] < d[0] - tol {
-        return Err(el.error(format!(
-            "principal inertia ({}, {}, {}) violates the triangle inequality A + B >= C",
-            d[0], d[1], d[2]
-        )));
-    }
-    Ok(())
+    common::principal_problem(d).map_or(Ok(()), |msg| Err(el.error(msg)))
 }
 
 fn first_n(text: &str, n: usize) -> String {
@@ -1142,23 +1007,4 @@ fn first_n(text: &str, n: usize) -> String {
         .take(n)
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-fn unique<'a>(
-    items: impl Iterator<Item = (&'a Option<String>, &'a Location)>,
-    kind: &str,
-) -> Result<()> {
-    let mut seen: HashMap<&str, &Location> = HashMap::new();
-    for (name, loc) in items {
-        if let Some(n) = name {
-            if let Some(first) = seen.insert(n, loc) {
-                return Err(OracleError::Element {
-                    loc: loc.clone(),
-                    element: kind.into(),
-                    message: format!("repeated {kind} name '{n}' (first at {first})"),
-                });
-            }
-        }
-    }
-    Ok(())
 }

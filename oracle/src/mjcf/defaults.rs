@@ -30,12 +30,8 @@ impl Defaults {
             by_name: HashMap::from([("main".to_string(), 0)]),
         };
         for top in tops {
-            if let Some(c) = top.own("class") {
-                if c != "main" {
-                    return Err(
-                        top.error(format!("a top-level <default> is class 'main', not '{c}'"))
-                    );
-                }
+            if let Some(c) = top.own("class").filter(|c| *c != "main") {
+                return Err(top.error(format!("a top-level <default> is class 'main', not '{c}'")));
             }
             d.fill(top, 0)?;
         }
@@ -94,10 +90,12 @@ impl Defaults {
         let mut c = Some(class);
         while let Some(i) = c {
             let cl = &self.classes[i];
-            if let Some(list) = cl.attrs.get(tag) {
-                if let Some((_, v)) = list.iter().rev().find(|(k, _)| k == attr) {
-                    return Some(v);
-                }
+            let found = cl
+                .attrs
+                .get(tag)
+                .and_then(|list| list.iter().rev().find(|(k, _)| k == attr));
+            if let Some((_, v)) = found {
+                return Some(v);
             }
             c = cl.parent;
         }

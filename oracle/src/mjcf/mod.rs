@@ -16,7 +16,7 @@
 mod attrs;
 mod compile;
 mod defaults;
-mod geom_inertia;
+pub(crate) mod geom_inertia;
 mod schema;
 mod tree;
 

@@ -37,9 +37,9 @@ impl Element {
 /// Reads `path` and expands includes (resolved relative to the directory of
 /// the main file, as MuJoCo does). The root must be `<mujoco>`.
 pub(crate) fn load(path: &Path) -> Result<Element> {
-    let text = std::fs::read_to_string(path).map_err(|source| OracleError::Io {
+    let text = std::fs::read_to_string(path).map_err(|reason| OracleError::Io {
         path: path.to_path_buf(),
-        source,
+        reason,
     })?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut stack = vec![canonical(path)];
