@@ -649,20 +649,8 @@ impl Builder<'_> {
         };
         let mut local = self.local_pose(el, |k| v.get(k))?;
         if let Some(t) = v.get("fromto") {
-            let f = fixed::<6>(el, "fromto", t)?;
-            let (a, b) = (
-                Vector3::new(f[0], f[1], f[2]),
-                Vector3::new(f[3], f[4], f[5]),
-            );
-            let half = (b - a).norm() / 2.0;
-            if half < 1e-14 {
-                return Err(el.error("attribute 'fromto': the two points coincide"));
-            }
-            // MuJoCo aligns +z with from − to.
-            local = Pose {
-                pos: (a + b) / 2.0,
-                quat: attrs::z_to_quat((a - b) / (2.0 * half)),
-            };
+            let half;
+            (local, half) = fromto(el, t)?;
             match shape {
                 GeomShape::Capsule | GeomShape::Cylinder => size[1] = half,
                 GeomShape::Box | GeomShape::Ellipsoid => size = [size[0], size[0], half],
@@ -753,19 +741,7 @@ impl Builder<'_> {
         let v = View::new(el, self.defaults, p.class)?;
         let mut local = self.local_pose(el, |k| v.get(k))?;
         if let Some(t) = v.get("fromto") {
-            let f = fixed::<6>(el, "fromto", t)?;
-            let (a, b) = (
-                Vector3::new(f[0], f[1], f[2]),
-                Vector3::new(f[3], f[4], f[5]),
-            );
-            let d = a - b;
-            if d.norm() < 1e-14 {
-                return Err(el.error("attribute 'fromto': the two points coincide"));
-            }
-            local = Pose {
-                pos: (a + b) / 2.0,
-                quat: attrs::z_to_quat(d.normalize()),
-            };
+            local = fromto(el, t)?.0;
         }
         let pose = p.pose.then(&local);
         self.m.sites.push(Site {
@@ -996,6 +972,25 @@ impl Builder<'_> {
         }
         Ok(())
     }
+}
+
+/// The frame of a `fromto` segment (centre, +z along from − to as MuJoCo
+/// does) and its half-length.
+fn fromto(el: &Element, text: &str) -> Result<(Pose, f64)> {
+    let f = fixed::<6>(el, "fromto", text)?;
+    let (a, b) = (
+        Vector3::new(f[0], f[1], f[2]),
+        Vector3::new(f[3], f[4], f[5]),
+    );
+    let half = (a - b).norm() / 2.0;
+    if half < 1e-14 {
+        return Err(el.error("attribute 'fromto': the two points coincide"));
+    }
+    let pose = Pose {
+        pos: (a + b) / 2.0,
+        quat: attrs::z_to_quat((a - b) / (2.0 * half)),
+    };
+    Ok((pose, half))
 }
 
 fn check_principal(el: &Element, d: &Vector3<f64>) -> Result<()> {
