@@ -28,6 +28,7 @@ pub mod energy;
 pub mod error;
 pub mod jacobian;
 pub mod kinematics;
+pub mod lock;
 pub mod mjcf;
 pub mod model;
 pub mod passive;
