@@ -48,6 +48,33 @@ pub fn site(
     point(model, data, s.body, &data.site_xpos[site], jacp, jacr)
 }
 
+/// The velocity-product acceleration `J̇(q,q̇) q̇` of the world point `point`
+/// moving with `body`: `(linear, angular)`, the point's acceleration when
+/// q̈ = 0 (no gravity). Uses the velocities of the last [`crate::rnea::bias`]
+/// (or [`crate::rnea::mdot_qvel`]) at the same `qvel`.
+///
+/// With the spatial acceleration `(α, a_o) = Σ_chain Ṡ_j q̇_j`, the point's
+/// classical acceleration is `a_o + α × p + ω × v_p`.
+pub fn point_bias_acceleration(
+    model: &Model,
+    data: &Data,
+    body: usize,
+    point: &Vector3<f64>,
+    qvel: &[f64],
+) -> Result<(Vector3<f64>, Vector3<f64>)> {
+    check_body(model, body)?;
+    crate::error::check_vector("qvel", qvel, model.nv)?;
+    let mut acc = crate::spatial::Motion::ZERO;
+    let mut d = model.bodies[body].dof_chain_end;
+    while let Some(j) = d {
+        acc = acc.add_scaled(&data.cdof_dot[j], qvel[j]);
+        d = model.dofs[j].parent;
+    }
+    let v = &data.cvel[body];
+    let lin = acc.point_velocity(point) + v.ang.cross(&v.point_velocity(point));
+    Ok((lin, acc.ang))
+}
+
 /// Adds to `qfrc` the generalized force `Jpᵀ f + Jrᵀ t` of a world-frame force
 /// `force` applied at world point `point` of `body` plus a pure `torque`
 /// (MuJoCo `mj_applyFT`). Used for contact forces on robot links.

@@ -159,3 +159,44 @@ fn wrong_dimensions_and_non_finite_inputs_are_errors() {
     let err = piper_oracle::evaluate(&m, &mut d, &m.qpos0, &[f64::INFINITY; 9]).expect_err("inf");
     assert_eq!(err.to_string(), "qvel[0] is not finite (inf)");
 }
+
+#[test]
+fn point_bias_acceleration_matches_finite_differences_of_jacobian_times_qvel() {
+    // d/dt (J(q) q̇) at fixed q̇ = J̇ q̇: central difference along q̇.
+    for (model, fx) in MODELS {
+        let m = load(model);
+        let mut d = Data::new(&m);
+        let (mut jp, mut jr) = (Matrix3xX::zeros(m.nv), Matrix3xX::zeros(m.nv));
+        for (q, qd) in states(fx) {
+            let h = 1e-6;
+            let v = DVector::from_column_slice(&qd);
+            for s in 0..m.sites.len() {
+                let body = m.sites[s].body;
+                let mut vel_at = |step: f64, d: &mut Data| {
+                    let mut q2 = q.clone();
+                    configuration::integrate(&m, &mut q2, &qd, step).expect("integrate");
+                    kinematics::forward(&m, d, &q2).expect("forward");
+                    jacobian::site(&m, d, s, &mut jp, &mut jr).expect("jacobian");
+                    (&jp * &v, &jr * &v)
+                };
+                let (lp, ap) = vel_at(h, &mut d);
+                let (lm, am) = vel_at(-h, &mut d);
+                kinematics::forward(&m, &mut d, &q).expect("forward");
+                rnea::bias(&m, &mut d, &qd).expect("bias");
+                let p = d.site_xpos[s];
+                let (lin, ang) =
+                    jacobian::point_bias_acceleration(&m, &d, body, &p, &qd).expect("acc");
+                let (fl, fa) = ((lp - lm) / (2.0 * h), (ap - am) / (2.0 * h));
+                let scale = fl.amax().max(fa.amax()).max(1.0);
+                assert!(
+                    (lin - fl).amax() <= 1e-6 * scale,
+                    "{model} site {s} linear: {lin:?} vs {fl:?}"
+                );
+                assert!(
+                    (ang - fa).amax() <= 1e-6 * scale,
+                    "{model} site {s} angular"
+                );
+            }
+        }
+    }
+}
