@@ -1,5 +1,6 @@
 //! `piper`: the one user-facing command of PIPER.
 
+mod env_cmd;
 mod oracle_cmd;
 
 use clap::{Parser, Subcommand};
@@ -18,12 +19,15 @@ enum Command {
     /// Evaluate the dynamics oracle (M, bias, gravity, passive forces) of a
     /// MuJoCo MJCF or URDF model at given states; JSON in, JSON out on stdout.
     Oracle(oracle_cmd::Args),
+    /// Serve one Fetch environment as JSON lines on stdin/stdout.
+    Env(env_cmd::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Oracle(args) => oracle_cmd::run(&args),
+        Command::Env(args) => env_cmd::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

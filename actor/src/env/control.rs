@@ -39,6 +39,10 @@ pub type VecN = SVector<f64, N>;
 /// flex, forearm roll, wrist flex, wrist roll, right and left finger.
 pub const EFFORT_LIMITS: [f64; N] = [33.82, 131.76, 76.94, 66.18, 29.35, 25.7, 7.36, 60.0, 60.0];
 
+/// Length ℓ (m) weighting rotations against translations in the
+/// singularity damping of Λ.
+const ROT_LENGTH: f64 = 0.1;
+
 /// How actions become torques.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum ControlMode {
@@ -73,7 +77,9 @@ impl FromStr for ControlMode {
         match s {
             "cartesian" => Ok(ControlMode::Cartesian),
             "torque" => Ok(ControlMode::Torque),
-            other => Err(format!("unknown control mode '{other}' (cartesian, torque)")),
+            other => Err(format!(
+                "unknown control mode '{other}' (cartesian, torque)"
+            )),
         }
     }
 }
@@ -136,21 +142,22 @@ pub struct CartesianGains {
     pub finger_force: f64,
     /// Finger damping d_g (N·s/m).
     pub finger_damping: f64,
-    /// Regulariser ε of the operational-space inertia.
+    /// Singularity damping ε of the operational-space inertia, relative to
+    /// the largest eigenvalue of J M⁻¹ Jᵀ.
     pub epsilon: f64,
 }
 
 impl Default for CartesianGains {
     fn default() -> Self {
         CartesianGains {
-            kappa: 0.64,
-            kv: 0.7,
+            kappa: 0.68,
+            kv: 1.0,
             kr: 5.0,
             kn: 4.0,
             dn: 4.0,
-            finger_force: 400.0,
+            finger_force: 1500.0,
             finger_damping: 0.0,
-            epsilon: 1e-6,
+            epsilon: 0.03,
         }
     }
 }
@@ -223,20 +230,32 @@ impl Cartesian {
         out
     }
 
-    /// Λ and M⁻¹.
+    /// Λ and M⁻¹. Λ is the damped inverse `V diag(λᵢ/(λᵢ² + δ²)) Vᵀ` of
+    /// `J M⁻¹ Jᵀ = V diag(λ) Vᵀ` with `δ = ε·max λ`: exact away from
+    /// singularities, bounded near them (a stretched arm).
     fn op_inertia(&self, s: &RobotState) -> (SMatrix<f64, 6, 6>, MatN) {
         let minv = s
             .mass
             .cholesky()
             .map(|c| c.inverse())
             .unwrap_or_else(|| s.mass.try_inverse().unwrap_or_else(MatN::identity));
-        let jmj = s.jac * minv * s.jac.transpose()
-            + SMatrix::<f64, 6, 6>::identity() * self.gains.epsilon;
-        let lambda = jmj
-            .cholesky()
-            .map(|c| c.inverse())
-            .unwrap_or_else(SMatrix::<f64, 6, 6>::zeros);
-        (lambda, minv)
+        // Rotations weighted by a length ℓ so linear and angular directions
+        // have comparable eigenvalues: Λ = S (S J M⁻¹ Jᵀ S)⁻¹_δ S.
+        let w = SVector::<f64, 6>::from_column_slice(&[
+            1.0, 1.0, 1.0, ROT_LENGTH, ROT_LENGTH, ROT_LENGTH,
+        ]);
+        let scale = SMatrix::<f64, 6, 6>::from_diagonal(&w);
+        let jmj = scale * s.jac * minv * s.jac.transpose() * scale;
+        let eig = jmj.symmetric_eigen();
+        let delta = self.gains.epsilon * eig.eigenvalues.max().max(0.0);
+        let inv = eig.eigenvalues.map(|l| {
+            let d = l * l + delta * delta;
+            if d > 0.0 { l / d } else { 0.0 }
+        });
+        let lambda_w = eig.eigenvectors
+            * SMatrix::<f64, 6, 6>::from_diagonal(&inv)
+            * eig.eigenvectors.transpose();
+        (scale * lambda_w * scale, minv)
     }
 
     fn task_torque(&self, s: &RobotState, xdd: &SVector<f64, 6>) -> VecN {
@@ -313,7 +332,10 @@ mod tests {
                 let direct = ctl.torque(&s, &action);
                 let via = aff.apply(&action);
                 let err = (direct - via).amax();
-                assert!(err < 1e-9 * direct.amax().max(1.0), "blocked={blocked} {action:?}: {err}");
+                assert!(
+                    err < 1e-9 * direct.amax().max(1.0),
+                    "blocked={blocked} {action:?}: {err}"
+                );
             }
         }
     }

@@ -2,7 +2,11 @@
 //! rapier3d: task definitions, rewards, observations, the physics scene built
 //! from the oracle's model, and the low-level controllers.
 
+pub mod annotate;
 pub mod control;
+pub mod fetch;
+pub mod obs;
 pub mod reward;
 pub mod rotations;
+pub mod scene;
 pub mod task;

@@ -1,0 +1,538 @@
+//! One Fetch environment: Gymnasium-Robotics Fetch*-v4 semantics on the
+//! rapier scene, with every transition annotated by the oracle.
+//!
+//! The task's MJCF (`assets/fetch/<task>.xml`) is parsed once by the oracle;
+//! the base slides, torso lift and head joints are locked at the task's reset
+//! values (they barely move in MuJoCo: damping 1e11/1e7), leaving the 7 arm
+//! joints, the two fingers and the object's free joint. The same reduced model
+//! builds the rapier scene and is evaluated by the oracle at every step.
+//!
+//! A control step (0.04 s): the action is clipped to [−1, 1]; the controller
+//! gives τ = A(s_t)·a + c(s_t), held for 20 physics steps of 2 ms; fingers of
+//! block-gripper tasks are held at 0 by joint limits; then the observation,
+//! reward and annotation of s_{t+1}. Differences from MuJoCo, by design:
+//! resets restore Gymnasium's stored post-warm-up state instead of re-running
+//! the mocap warm-up; the arm is driven by joint torques instead of a mocap
+//! weld; PickAndPlace observations are not one substep stale.
+
+use super::annotate::{Annotation, ContactQuantities};
+use super::control::{
+    self, ARM, Affine, Cartesian, CartesianGains, ControlMode, N, RobotState, VecN,
+};
+use super::obs::{ObsLayout, ObsScratch, observe};
+use super::reward::{is_success, reward_single};
+use super::scene::{Scene, SceneError, SceneOptions};
+use super::task::{TaskId, TaskKind, TaskParams, sample_reset, task_rng};
+use nalgebra::{Matrix3xX, SMatrix, SVector, Vector3};
+use piper_oracle::lock::{Locked, lock_joints};
+use piper_oracle::{Data, Model, OracleError, jacobian};
+use std::path::PathBuf;
+use std::str::FromStr;
+
+/// Physical parameter presets.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Preset {
+    /// Gymnasium-Robotics' values: 2 kg object, sliding friction 1 (Slide: 0.1).
+    #[default]
+    Gymnasium,
+    /// The seed paper's: 0.1 kg object, object and table friction 0.5
+    /// (the fingers keep 1, so grasps hold).
+    Paper,
+}
+
+impl FromStr for Preset {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "gymnasium" => Ok(Preset::Gymnasium),
+            "paper" => Ok(Preset::Paper),
+            other => Err(format!("unknown preset '{other}' (gymnasium, paper)")),
+        }
+    }
+}
+
+/// What to build.
+#[derive(Clone, Debug)]
+pub struct EnvConfig {
+    /// Task and reward type.
+    pub task: TaskId,
+    /// Low-level control mode.
+    pub control: ControlMode,
+    /// Physical parameters.
+    pub preset: Preset,
+}
+
+/// Optional replacements of a reset's random draws, to replay a case.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ResetOverrides {
+    /// The goal.
+    pub goal: Option<[f64; 3]>,
+    /// The object's x/y (object tasks only).
+    pub object: Option<[f64; 2]>,
+}
+
+/// The observation dict.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Observation {
+    /// 10 (Reach) or 25 values.
+    pub observation: Vec<f64>,
+    /// Grip position (Reach) or object position.
+    pub achieved_goal: [f64; 3],
+    /// The goal.
+    pub desired_goal: [f64; 3],
+}
+
+/// The result of a step.
+#[derive(Clone, Debug)]
+pub struct StepOutcome {
+    /// Observation after the step.
+    pub obs: Observation,
+    /// Sparse (−1 / −0) or dense (−d) reward.
+    pub reward: f64,
+    /// Always false (the tasks never terminate).
+    pub terminated: bool,
+    /// True at the 50th step.
+    pub truncated: bool,
+    /// d(achieved, desired) < 0.05.
+    pub is_success: bool,
+}
+
+/// Errors of building or driving an environment.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    /// The task model could not be read or reduced.
+    #[error("{0}")]
+    Oracle(#[from] OracleError),
+    /// The scene could not be built or fed.
+    #[error("{0}")]
+    Scene(#[from] SceneError),
+    /// A malformed request (wrong length, NaN, step before reset, …).
+    #[error("{0}")]
+    Input(String),
+}
+
+/// Joints locked at their reset values.
+const LOCKED: [&str; 6] = [
+    "robot0:slide0",
+    "robot0:slide1",
+    "robot0:slide2",
+    "robot0:torso_lift_joint",
+    "robot0:head_pan_joint",
+    "robot0:head_tilt_joint",
+];
+
+/// Where the task models live: `$PIPER_ASSETS`, else the repository's `assets/`.
+pub fn assets_dir() -> PathBuf {
+    std::env::var_os("PIPER_ASSETS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets")))
+}
+
+/// A Fetch environment.
+pub struct FetchEnv {
+    params: TaskParams,
+    control: ControlMode,
+    locked: Locked,
+    data: Data,
+    scene: Scene,
+    layout: ObsLayout,
+    scratch: ObsScratch,
+    gripper_body: usize,
+    cartesian: Cartesian,
+    torque: Affine,
+    qpos: Vec<f64>,
+    qvel: Vec<f64>,
+    goal: [f64; 3],
+    /// Steps taken in this episode; `None` before the first reset.
+    t: Option<usize>,
+    obs: Observation,
+    annotation: Annotation,
+    qfrc_contact: Vec<f64>,
+    object_mass: f64,
+    friction: f64,
+    success: bool,
+}
+
+impl FetchEnv {
+    /// Builds the environment of `config` from `assets_dir()/fetch/<task>.xml`.
+    pub fn new(config: &EnvConfig) -> Result<FetchEnv, EnvError> {
+        let params = config.task.params();
+        let path = assets_dir().join("fetch").join(params.model_file);
+        let full = piper_oracle::mjcf::load(&path)?;
+        let locked_ids = LOCKED
+            .iter()
+            .map(|n| {
+                full.joint(n)
+                    .ok_or_else(|| EnvError::Input(format!("{}: no joint {n}", path.display())))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut locked = lock_joints(&full, &locked_ids, &params.initial_qpos)?;
+        let (object_mass, friction) = apply_preset(&mut locked.model, &params, config.preset);
+        if params.block_gripper {
+            for j in locked
+                .model
+                .joints
+                .iter_mut()
+                .filter(|j| j.name.as_deref().is_some_and(is_finger))
+            {
+                j.limited = true;
+                j.range = [0.0, 0.0];
+            }
+        }
+        let model = &locked.model;
+        let scene = Scene::build(model, &SceneOptions::default())?;
+        if scene.robot_dofs() != (0..N).collect::<Vec<_>>() {
+            return Err(EnvError::Input(format!(
+                "{}: expected the 9 robot dofs first, got {:?}",
+                path.display(),
+                scene.robot_dofs()
+            )));
+        }
+        let find_site = |n: &str| {
+            model
+                .site(n)
+                .ok_or_else(|| EnvError::Input(format!("{}: no site {n}", path.display())))
+        };
+        let find_joint = |n: &str| {
+            model
+                .joint(n)
+                .map(|j| model.joints[j].qpos_adr)
+                .ok_or_else(|| EnvError::Input(format!("{}: no joint {n}", path.display())))
+        };
+        let layout = ObsLayout {
+            grip_site: find_site("robot0:grip")?,
+            object_site: if params.has_object {
+                Some(find_site("object0")?)
+            } else {
+                None
+            },
+            fingers: [
+                find_joint("robot0:r_gripper_finger_joint")?,
+                find_joint("robot0:l_gripper_finger_joint")?,
+            ],
+            dt: params.dt(),
+        };
+        let gripper_body = model.body("robot0:gripper_link").ok_or_else(|| {
+            EnvError::Input(format!("{}: no body robot0:gripper_link", path.display()))
+        })?;
+        let mut data = Data::new(model);
+        let q0 = locked.qpos_from(&params.initial_qpos);
+        piper_oracle::kinematics::forward(model, &mut data, &q0)?;
+        let cartesian = Cartesian {
+            gains: CartesianGains::default(),
+            target_quat: data.xquat[gripper_body],
+            q_rest: SVector::<f64, ARM>::from_column_slice(&q0[..ARM]),
+            blocked_gripper: params.block_gripper,
+            dt: params.dt(),
+        };
+        let nv = model.nv;
+        Ok(FetchEnv {
+            control: config.control,
+            scratch: ObsScratch::new(nv),
+            torque: control::torque_affine(&control::EFFORT_LIMITS),
+            annotation: Annotation::zeros(config.control.action_dim()),
+            qpos: q0,
+            qvel: vec![0.0; nv],
+            qfrc_contact: vec![0.0; nv],
+            goal: [0.0; 3],
+            t: None,
+            obs: Observation::default(),
+            success: false,
+            data,
+            scene,
+            layout,
+            gripper_body,
+            cartesian,
+            object_mass,
+            friction,
+            locked,
+            params,
+        })
+    }
+
+    /// The task's parameters.
+    pub fn params(&self) -> &TaskParams {
+        &self.params
+    }
+
+    /// Action length (4 cartesian, 9 torque).
+    pub fn action_dim(&self) -> usize {
+        self.control.action_dim()
+    }
+
+    /// The reduced model (arm, fingers, object) the scene and the oracle share.
+    pub fn model(&self) -> &Model {
+        &self.locked.model
+    }
+
+    /// The annotation of the last step.
+    pub fn annotation(&self) -> &Annotation {
+        &self.annotation
+    }
+
+    /// The current observation.
+    pub fn observation(&self) -> &Observation {
+        &self.obs
+    }
+
+    /// Whether the current state is a success.
+    pub fn is_success(&self) -> bool {
+        self.success
+    }
+
+    /// The state in the reduced model's MuJoCo layout.
+    pub fn state(&self) -> (&[f64], &[f64]) {
+        (&self.qpos, &self.qvel)
+    }
+
+    /// Starts an episode: the stored post-warm-up state with the object and
+    /// goal drawn from `seed` (or given by `overrides`).
+    pub fn reset(
+        &mut self,
+        seed: u64,
+        overrides: &ResetOverrides,
+    ) -> Result<Observation, EnvError> {
+        let mut rng = task_rng(seed);
+        let mut sample = sample_reset(&self.params, &mut rng);
+        if let Some(g) = overrides.goal {
+            finite("goal", &g)?;
+            sample.goal = g;
+        }
+        if let Some(o) = overrides.object {
+            finite("object", &o)?;
+            if !self.params.has_object {
+                return Err(EnvError::Input(format!(
+                    "{} has no object to place",
+                    self.params.id
+                )));
+            }
+            sample.object_xy = Some(o);
+        }
+        let qpos_full = self.params.reset_qpos(&sample);
+        self.qpos = self.locked.qpos_from(&qpos_full);
+        self.qvel = self.locked.qvel_from(&self.params.initial_qvel);
+        self.scene.set_state(&self.qpos, &self.qvel)?;
+        self.goal = sample.goal;
+        self.t = Some(0);
+        self.annotation = Annotation::zeros(self.action_dim());
+        self.evaluate()?;
+        Ok(self.obs.clone())
+    }
+
+    /// One control step with `action` (clipped to [−1, 1]).
+    pub fn step(&mut self, action: &[f64]) -> Result<StepOutcome, EnvError> {
+        let Some(t) = self.t else {
+            return Err(EnvError::Input("step before reset".into()));
+        };
+        if t >= self.params.max_episode_steps {
+            return Err(EnvError::Input(format!(
+                "the episode ended after {t} steps: reset first"
+            )));
+        }
+        if action.len() != self.action_dim() {
+            return Err(EnvError::Input(format!(
+                "action: expected {} values ({} control), got {}",
+                self.action_dim(),
+                self.control.name(),
+                action.len()
+            )));
+        }
+        finite("action", action)?;
+        let a: Vec<f64> = action.iter().map(|x| x.clamp(-1.0, 1.0)).collect();
+        let state = self.robot_state()?;
+        let affine = match self.control {
+            ControlMode::Cartesian => self.cartesian.affine(&state),
+            ControlMode::Torque => self.torque.clone(),
+        };
+        let tau = affine.apply(&a);
+        let ann = &mut self.annotation;
+        ann.q = state.q;
+        ann.qd = state.qd;
+        ann.mass = state.mass;
+        ann.gravity = VecN::from_iterator(self.data.qfrc_gravity.iter().take(N).copied());
+        ann.a = affine.a;
+        ann.c = affine.c;
+        ann.action_dim = affine.action_dim;
+        ann.tau = tau;
+        self.scene.apply_joint_torques(tau.as_slice())?;
+        self.qfrc_contact.fill(0.0);
+        let mut contact = ContactQuantities {
+            object_mass: self.object_mass,
+            friction: self.friction,
+            ..ContactQuantities::default()
+        };
+        let n = self.params.n_substeps;
+        let h = self.scene.dt();
+        let model = &self.locked.model;
+        for _ in 0..n {
+            self.scene.step();
+            let report = self.scene.contacts();
+            for c in &report.robot {
+                jacobian::apply_force(
+                    model,
+                    &self.data,
+                    c.body,
+                    &c.point,
+                    &c.force,
+                    &Vector3::zeros(),
+                    &mut self.qfrc_contact,
+                )?;
+            }
+            contact.object_table_normal += report.object_table_normal;
+            for k in 0..3 {
+                contact.robot_object_impulse[k] += report.robot_on_object[k] * h;
+            }
+            for (acc, f) in contact
+                .finger_grip_normal
+                .iter_mut()
+                .zip(&report.finger_object_normal)
+            {
+                *acc += f;
+            }
+        }
+        let nf = n as f64;
+        contact.object_table_normal /= nf;
+        for f in &mut contact.finger_grip_normal {
+            *f /= nf;
+        }
+        let contact_torque = VecN::from_iterator(self.qfrc_contact.iter().take(N).map(|x| x / nf));
+        let bias_passive = state.bias;
+        let qd_before = state.qd;
+        self.scene.state(&mut self.qpos, &mut self.qvel)?;
+        let dt = self.params.dt();
+        let ann = &mut self.annotation;
+        ann.contact_torque = contact_torque;
+        ann.bias = bias_passive - contact_torque;
+        ann.qdd_obs = (VecN::from_column_slice(&self.qvel[..N]) - qd_before) / dt;
+        ann.contact = contact;
+        self.evaluate()?;
+        let t = t + 1;
+        self.t = Some(t);
+        Ok(StepOutcome {
+            obs: self.obs.clone(),
+            reward: f64::from(reward_single(
+                &self.obs.achieved_goal,
+                &self.goal,
+                self.params.reward_type,
+                self.params.distance_threshold,
+            )),
+            terminated: false,
+            truncated: t >= self.params.max_episode_steps,
+            is_success: self.success,
+        })
+    }
+
+    /// Oracle at the current state; observation and success.
+    fn evaluate(&mut self) -> Result<(), EnvError> {
+        let model = &self.locked.model;
+        piper_oracle::evaluate(model, &mut self.data, &self.qpos, &self.qvel)?;
+        let (grip, object) = observe(
+            model,
+            &self.data,
+            &self.layout,
+            &self.qpos,
+            &self.qvel,
+            &mut self.scratch,
+            &mut self.obs.observation,
+        );
+        let achieved = object.unwrap_or(grip);
+        self.obs.achieved_goal = [achieved.x, achieved.y, achieved.z];
+        self.obs.desired_goal = self.goal;
+        self.success = is_success(
+            &self.obs.achieved_goal,
+            &self.goal,
+            self.params.distance_threshold,
+        );
+        Ok(())
+    }
+
+    /// The controller's view of the current state (robot dofs 0..9).
+    fn robot_state(&mut self) -> Result<RobotState, EnvError> {
+        let model = &self.locked.model;
+        let d = &self.data;
+        let nv = model.nv;
+        let mut jacp = Matrix3xX::zeros(nv);
+        let mut jacr = Matrix3xX::zeros(nv);
+        jacobian::site(model, d, self.layout.grip_site, &mut jacp, &mut jacr)?;
+        let mut jac = SMatrix::<f64, 6, N>::zeros();
+        for c in 0..N {
+            for r in 0..3 {
+                jac[(r, c)] = jacp[(r, c)];
+                jac[(r + 3, c)] = jacr[(r, c)];
+            }
+        }
+        let p = d.site_xpos[self.layout.grip_site];
+        let (lin, ang) =
+            jacobian::point_bias_acceleration(model, d, self.gripper_body, &p, &self.qvel)?;
+        let mut jdot_qd = SVector::<f64, 6>::zeros();
+        jdot_qd.fixed_rows_mut::<3>(0).copy_from(&lin);
+        jdot_qd.fixed_rows_mut::<3>(3).copy_from(&ang);
+        Ok(RobotState {
+            q: VecN::from_column_slice(&self.qpos[..N]),
+            qd: VecN::from_column_slice(&self.qvel[..N]),
+            mass: d.mass_matrix.fixed_view::<N, N>(0, 0).into_owned(),
+            bias: VecN::from_fn(|i, _| d.qfrc_bias[i] - d.qfrc_passive[i]),
+            jac,
+            jdot_qd,
+            grip_quat: d.xquat[self.gripper_body],
+        })
+    }
+
+    /// The Cartesian controller's gains.
+    pub fn cartesian_gains(&self) -> CartesianGains {
+        self.cartesian.gains
+    }
+
+    /// Replaces the Cartesian controller's gains (calibration).
+    pub fn set_cartesian_gains(&mut self, gains: CartesianGains) {
+        self.cartesian.gains = gains;
+    }
+
+    /// The task kind.
+    pub fn kind(&self) -> TaskKind {
+        self.params.id.kind
+    }
+}
+
+fn is_finger(name: &str) -> bool {
+    name == "robot0:r_gripper_finger_joint" || name == "robot0:l_gripper_finger_joint"
+}
+
+fn finite(field: &str, v: &[f64]) -> Result<(), EnvError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(EnvError::Input(format!(
+            "{field}[{i}] is not finite ({})",
+            v[i]
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Applies `preset` to the object (and table) of `model`; returns the object's
+/// mass and sliding friction.
+fn apply_preset(model: &mut Model, params: &TaskParams, preset: Preset) -> (f64, f64) {
+    let Some(obj) = params.has_object.then(|| model.body("object0")).flatten() else {
+        return (0.0, 0.0);
+    };
+    if preset == Preset::Paper {
+        let b = &mut model.bodies[obj];
+        let scale = 0.1 / b.mass;
+        b.mass = 0.1;
+        b.inertia *= scale;
+        let table = model.body("table0");
+        for g in model
+            .geoms
+            .iter_mut()
+            .filter(|g| g.body == obj || Some(g.body) == table)
+        {
+            g.friction[0] = 0.5;
+        }
+    }
+    let mu = model
+        .geoms
+        .iter()
+        .filter(|g| g.body == obj)
+        .map(|g| g.friction[0])
+        .fold(0.0, f64::max);
+    (model.bodies[obj].mass, mu)
+}
