@@ -270,6 +270,12 @@ impl FetchEnv {
         &self.annotation
     }
 
+    /// The generalized forces the scene holds on the robot dofs (what the
+    /// last step applied: τ = A a + c).
+    pub fn applied_torques(&self) -> &[f64] {
+        self.scene.joint_torques()
+    }
+
     /// The current observation.
     pub fn observation(&self) -> &Observation {
         &self.obs

@@ -1,0 +1,306 @@
+//! The Fetch environments as a policy sees them: observation layout, rewards,
+//! overrides, determinism, the affine control law, the annotation, bad input.
+
+use piper_actor::env::control::{ControlMode, EFFORT_LIMITS, N, VecN};
+use piper_actor::env::fetch::{EnvConfig, FetchEnv, Preset, ResetOverrides};
+use piper_actor::env::task::{RewardType, TaskId, TaskKind};
+
+fn env(id: &str, control: ControlMode, preset: Preset) -> FetchEnv {
+    FetchEnv::new(&EnvConfig {
+        task: id.parse().expect("task id"),
+        control,
+        preset,
+    })
+    .expect("env")
+}
+
+fn cartesian(id: &str) -> FetchEnv {
+    env(id, ControlMode::Cartesian, Preset::Gymnasium)
+}
+
+const TASKS: [&str; 4] = [
+    "FetchReach-v4",
+    "FetchPush-v4",
+    "FetchSlide-v4",
+    "FetchPickAndPlace-v4",
+];
+
+fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+#[test]
+fn observation_layout_and_goals() {
+    for id in TASKS {
+        let mut e = cartesian(id);
+        let p = e.params().clone();
+        let o = e.reset(3, &ResetOverrides::default()).expect("reset");
+        assert_eq!(o.observation.len(), p.obs_dim, "{id}");
+        let grip = &o.observation[0..3];
+        // At reset the gripper is where Gymnasium's warm-up left it.
+        for k in 0..3 {
+            assert!(
+                (grip[k] - p.initial_gripper_xpos[k]).abs() < 2e-3,
+                "{id} grip {grip:?}"
+            );
+        }
+        let s = e.step(&[0.3, -0.2, 0.1, 0.5]).expect("step");
+        let ob = &s.obs.observation;
+        if p.has_object {
+            assert_eq!(
+                &ob[3..6],
+                &s.obs.achieved_goal[..],
+                "{id}: object_pos is the achieved goal"
+            );
+            for k in 0..3 {
+                assert!(
+                    (ob[6 + k] - (ob[3 + k] - ob[k])).abs() < 1e-15,
+                    "{id}: relative position"
+                );
+            }
+            // The object rests on the table: z ≈ height_offset, small rotation.
+            let h = p.height_offset.expect("height offset");
+            assert!((ob[5] - h).abs() < 6e-3, "{id}: object z {} vs {h}", ob[5]);
+        } else {
+            assert_eq!(
+                &ob[0..3],
+                &s.obs.achieved_goal[..],
+                "{id}: grip is the achieved goal"
+            );
+        }
+        if p.block_gripper {
+            let f = if p.has_object { 9 } else { 3 };
+            assert!(
+                ob[f].abs() < 1e-3 && ob[f + 1].abs() < 1e-3,
+                "{id}: blocked fingers {:?}",
+                &ob[f..f + 2]
+            );
+        }
+        assert_eq!(
+            s.obs.desired_goal, o.desired_goal,
+            "{id}: goal fixed in an episode"
+        );
+        assert!(!s.terminated && !s.truncated);
+        // Reward and success agree with the distance.
+        let d = dist(&s.obs.achieved_goal, &s.obs.desired_goal);
+        assert_eq!(s.is_success, d < 0.05, "{id}");
+        assert_eq!(s.reward, if d > 0.05 { -1.0 } else { 0.0 }, "{id}");
+    }
+}
+
+#[test]
+fn velocities_are_scaled_by_the_control_period() {
+    // Under a constant command the grip speed settles: v·dt ≈ displacement per step.
+    let mut e = cartesian("FetchReach-v4");
+    e.reset(0, &ResetOverrides::default()).expect("reset");
+    let mut prev = e.observation().observation.clone();
+    for t in 0..6 {
+        let o = e.step(&[0.0, 0.6, 0.0, 0.0]).expect("step").obs.observation;
+        if t >= 4 {
+            let moved = o[1] - prev[1];
+            let vdt = o[6];
+            assert!(
+                (vdt - moved).abs() < 0.15 * moved.abs(),
+                "v·dt {vdt} vs Δy {moved}"
+            );
+        }
+        prev = o;
+    }
+}
+
+#[test]
+fn dense_reward_is_minus_the_distance() {
+    let mut e = cartesian("FetchPushDense-v4");
+    assert_eq!(e.params().reward_type, RewardType::Dense);
+    e.reset(1, &ResetOverrides::default()).expect("reset");
+    let s = e.step(&[0.0; 4]).expect("step");
+    let d = dist(&s.obs.achieved_goal, &s.obs.desired_goal);
+    assert!((s.reward + d).abs() < 1e-6, "{} vs {d}", s.reward);
+}
+
+#[test]
+fn overrides_replay_a_case() {
+    let mut e = cartesian("FetchPush-v4");
+    let goal = [1.30, 0.70, 0.42];
+    let o = e
+        .reset(
+            0,
+            &ResetOverrides {
+                goal: Some(goal),
+                object: Some([1.20, 0.80]),
+            },
+        )
+        .expect("reset");
+    assert_eq!(o.desired_goal, goal);
+    assert!((o.observation[3] - 1.20).abs() < 1e-12 && (o.observation[4] - 0.80).abs() < 1e-12);
+    let mut reach = cartesian("FetchReach-v4");
+    let err = reach
+        .reset(
+            0,
+            &ResetOverrides {
+                goal: None,
+                object: Some([1.2, 0.8]),
+            },
+        )
+        .expect_err("no object");
+    assert!(err.to_string().contains("has no object"), "{err}");
+}
+
+#[test]
+fn same_seed_same_trajectory_bit_for_bit() {
+    for id in ["FetchPush-v4", "FetchPickAndPlace-v4"] {
+        let run = |e: &mut FetchEnv| -> Vec<u64> {
+            let mut bits = Vec::new();
+            e.reset(7, &ResetOverrides::default()).expect("reset");
+            for t in 0..30 {
+                let a = [
+                    ((t as f64) * 0.7).sin(),
+                    ((t as f64) * 0.3).cos(),
+                    -0.5,
+                    ((t as f64) * 1.3).sin(),
+                ];
+                let s = e.step(&a).expect("step");
+                bits.extend(s.obs.observation.iter().map(|x| x.to_bits()));
+            }
+            bits
+        };
+        let (mut a, mut b) = (cartesian(id), cartesian(id));
+        let first = run(&mut a);
+        assert_eq!(first, run(&mut b), "{id}: two environments");
+        assert_eq!(first, run(&mut a), "{id}: the same environment reset again");
+    }
+}
+
+#[test]
+fn applied_torque_is_the_affine_law() {
+    for control in [ControlMode::Cartesian, ControlMode::Torque] {
+        let mut e = env("FetchPickAndPlace-v4", control, Preset::Gymnasium);
+        e.reset(2, &ResetOverrides::default()).expect("reset");
+        for t in 0..5 {
+            let a: Vec<f64> = (0..e.action_dim())
+                .map(|k| ((t * 7 + k) as f64 * 0.9).sin() * 1.4)
+                .collect();
+            e.step(&a).expect("step");
+            let ann = e.annotation();
+            let clipped: Vec<f64> = a.iter().map(|x| x.clamp(-1.0, 1.0)).collect();
+            let mut tau = ann.c;
+            for (k, ak) in clipped.iter().enumerate() {
+                tau += ann.a.column(k) * *ak;
+            }
+            let applied = VecN::from_column_slice(e.applied_torques());
+            let err = (tau - applied).amax();
+            assert!(
+                err <= 1e-9 * applied.amax().max(1.0),
+                "{control:?}: |A a + c − τ| = {err}"
+            );
+            assert_eq!(ann.tau, applied);
+        }
+    }
+}
+
+#[test]
+fn residual_with_observed_acceleration_is_small_in_free_space() {
+    // Arm in free space (Reach: no contacts), both control modes:
+    // M q̈_obs + b − τ is only the step's discretisation error (M and b change
+    // over the 40 ms while τ is held), small against the terms themselves.
+    for control in [ControlMode::Cartesian, ControlMode::Torque] {
+        let mut e = env("FetchReach-v4", control, Preset::Gymnasium);
+        e.reset(0, &ResetOverrides::default()).expect("reset");
+        let (mut worst, mut worst_raw): (f64, f64) = (0.0, 0.0);
+        let mut free_steps = 0;
+        for t in 0..15 {
+            // Torque mode: hold the arm against gravity (G of the previous
+            // step's state) and wiggle it.
+            let g = e.annotation().gravity;
+            let a: Vec<f64> = (0..e.action_dim())
+                .map(|k| {
+                    let wiggle = 0.5 * ((t + 3 * k) as f64 * 0.4).sin();
+                    match control {
+                        ControlMode::Cartesian => wiggle,
+                        ControlMode::Torque => g[k] / EFFORT_LIMITS[k] + 0.1 * wiggle,
+                    }
+                })
+                .collect();
+            e.step(&a).expect("step");
+            let ann = e.annotation();
+            if ann.contact_torque.amax() != 0.0 {
+                continue;
+            }
+            free_steps += 1;
+            let r = ann.residual_observed();
+            // b is evaluated at s_t; the joint damping force changes with q̇
+            // over the step (D = 50 N·m·s on most arm joints): its mean is
+            // D (q̇_t + q̇_{t+1})/2 = D q̇_t + D q̈_obs Δt/2.
+            let damping = VecN::from_iterator(e.model().dofs.iter().take(N).map(|d| d.damping));
+            let corrected = r + damping.component_mul(&ann.qdd_obs) * (0.5 * e.params().dt());
+            let scale = (ann.mass * ann.qdd_obs).rows(0, 7).amax() + ann.tau.rows(0, 7).amax();
+            worst_raw = worst_raw.max(r.rows(0, 7).amax() / scale);
+            worst = worst.max(corrected.rows(0, 7).amax() / scale);
+        }
+        println!(
+            "{control:?}: worst |M q̈_obs + b − τ| / (|M q̈_obs| + |τ|) over the arm: {worst_raw:.3e} as annotated, {worst:.3e} with the step-mean damping"
+        );
+        assert!(
+            worst < 0.06 && worst < 0.5 * worst_raw.max(0.02),
+            "{control:?}: {worst}"
+        );
+        assert!(worst_raw < 0.3, "{control:?}: {worst_raw}");
+        assert!(
+            free_steps >= 10,
+            "{control:?}: only {free_steps} steps without contact"
+        );
+    }
+}
+
+#[test]
+fn paper_preset_object_reads_its_weight() {
+    for (preset, mass) in [(Preset::Gymnasium, 2.0), (Preset::Paper, 0.1)] {
+        let mut e = env("FetchPush-v4", ControlMode::Cartesian, preset);
+        // Object far from the gripper so only the table touches it.
+        e.reset(
+            0,
+            &ResetOverrides {
+                goal: None,
+                object: Some([1.15, 0.95]),
+            },
+        )
+        .expect("reset");
+        e.step(&[0.0; 4]).expect("step");
+        let c = e.annotation().contact;
+        assert_eq!(c.object_mass, mass);
+        assert!(
+            (c.object_table_normal - mass * 9.81).abs() < 0.05 * mass * 9.81,
+            "{preset:?}: {}",
+            c.object_table_normal
+        );
+        assert_eq!(c.friction, if preset == Preset::Paper { 0.5 } else { 1.0 });
+    }
+}
+
+#[test]
+fn bad_input_is_an_error_and_the_env_keeps_working() {
+    let mut e = cartesian("FetchReach-v4");
+    assert!(
+        e.step(&[0.0; 4])
+            .expect_err("before reset")
+            .to_string()
+            .contains("before reset")
+    );
+    e.reset(0, &ResetOverrides::default()).expect("reset");
+    let err = e.step(&[0.0, f64::NAN, 0.0, 0.0]).expect_err("NaN");
+    assert!(err.to_string().contains("action[1] is not finite"), "{err}");
+    let err = e.step(&[0.0; 3]).expect_err("short");
+    assert!(err.to_string().contains("expected 4 values"), "{err}");
+    for _ in 0..50 {
+        e.step(&[0.0; 4]).expect("step");
+    }
+    let err = e.step(&[0.0; 4]).expect_err("over");
+    assert!(err.to_string().contains("reset first"), "{err}");
+    assert_eq!(e.kind(), TaskKind::Reach);
+    let id: Result<TaskId, _> = "FetchJuggle-v4".parse();
+    assert!(id.is_err());
+}
