@@ -1,5 +1,6 @@
 //! `piper`: the one user-facing command of PIPER.
 
+mod bench_cmd;
 mod env_cmd;
 mod oracle_cmd;
 
@@ -21,6 +22,8 @@ enum Command {
     Oracle(oracle_cmd::Args),
     /// Serve one Fetch environment as JSON lines on stdin/stdout.
     Env(env_cmd::Args),
+    /// Benchmarks (environment steps/s).
+    Bench(bench_cmd::Args),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +31,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Oracle(args) => oracle_cmd::run(&args),
         Command::Env(args) => env_cmd::run(&args),
+        Command::Bench(args) => bench_cmd::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

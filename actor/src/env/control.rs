@@ -171,7 +171,7 @@ pub struct Cartesian {
     pub target_quat: UnitQuaternion<f64>,
     /// Arm posture the null space is pulled toward.
     pub q_rest: SVector<f64, ARM>,
-    /// Fingers held by their joint limits (Reach, Push, Slide): no finger torque.
+    /// Fingers locked (Reach, Push, Slide): no finger torque.
     pub blocked_gripper: bool,
     /// Control step Δt (s).
     pub dt: f64,
@@ -185,7 +185,10 @@ impl Cartesian {
         let vd = Vector3::new(action[0], action[1], action[2]) * scale;
         let xdd = self.task_acceleration(s, &vd);
         let mut tau = self.task_torque(s, &xdd) + self.null_torque(s) + s.bias;
-        if !self.blocked_gripper {
+        if self.blocked_gripper {
+            // The fingers are locked: nothing acts on them.
+            tau.fixed_rows_mut::<2>(ARM).fill(0.0);
+        } else {
             for f in ARM..N {
                 tau[f] += g.finger_force * action[3] - g.finger_damping * s.qd[f];
             }

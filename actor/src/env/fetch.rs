@@ -8,8 +8,9 @@
 //! builds the rapier scene and is evaluated by the oracle at every step.
 //!
 //! A control step (0.04 s): the action is clipped to [−1, 1]; the controller
-//! gives τ = A(s_t)·a + c(s_t), held for 20 physics steps of 2 ms; fingers of
-//! block-gripper tasks are held at 0 by joint limits; then the observation,
+//! gives τ = A(s_t)·a + c(s_t), held for 20 physics steps of 2 ms (the
+//! fingers of block-gripper tasks are locked at 0, see [`super::physics`]);
+//! then the observation,
 //! reward and annotation of s_{t+1}. Differences from MuJoCo, by design:
 //! resets restore Gymnasium's stored post-warm-up state instead of re-running
 //! the mocap warm-up; the arm is driven by joint torques instead of a mocap
@@ -20,8 +21,9 @@ use super::control::{
     self, ARM, Affine, Cartesian, CartesianGains, ControlMode, N, RobotState, VecN,
 };
 use super::obs::{ObsLayout, ObsScratch, observe};
+use super::physics::Physics;
 use super::reward::{is_success, reward_single};
-use super::scene::{Scene, SceneError, SceneOptions};
+use super::scene::SceneError;
 use super::task::{TaskId, TaskKind, TaskParams, sample_reset, task_rng};
 use nalgebra::{Matrix3xX, SMatrix, SVector, Vector3};
 use piper_oracle::lock::{Locked, lock_joints};
@@ -134,7 +136,7 @@ pub struct FetchEnv {
     control: ControlMode,
     locked: Locked,
     data: Data,
-    scene: Scene,
+    scene: Physics,
     layout: ObsLayout,
     scratch: ObsScratch,
     gripper_body: usize,
@@ -168,26 +170,27 @@ impl FetchEnv {
             .collect::<Result<Vec<_>, _>>()?;
         let mut locked = lock_joints(&full, &locked_ids, &params.initial_qpos)?;
         let (object_mass, friction) = apply_preset(&mut locked.model, &params, config.preset);
-        if params.block_gripper {
-            for j in locked
-                .model
-                .joints
-                .iter_mut()
-                .filter(|j| j.name.as_deref().is_some_and(is_finger))
-            {
-                j.limited = true;
-                j.range = [0.0, 0.0];
-            }
-        }
         let model = &locked.model;
-        let scene = Scene::build(model, &SceneOptions::default())?;
-        if scene.robot_dofs() != (0..N).collect::<Vec<_>>() {
+        // Blocked fingers are locked in the scene (see `physics`).
+        let fingers: Vec<usize> = if params.block_gripper {
+            (0..model.joints.len())
+                .filter(|&j| model.joints[j].name.as_deref().is_some_and(is_finger))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        if model.nv < N
+            || model.dofs[..N].iter().any(|d| {
+                model.joints[d.joint].kind != piper_oracle::JointKind::Hinge
+                    && model.joints[d.joint].kind != piper_oracle::JointKind::Slide
+            })
+        {
             return Err(EnvError::Input(format!(
-                "{}: expected the 9 robot dofs first, got {:?}",
-                path.display(),
-                scene.robot_dofs()
+                "{}: expected the 9 robot dofs first",
+                path.display()
             )));
         }
+        let scene = Physics::build(model, &fingers, &(0..N).collect::<Vec<_>>())?;
         let find_site = |n: &str| {
             model
                 .site(n)
@@ -317,6 +320,13 @@ impl FetchEnv {
         let qpos_full = self.params.reset_qpos(&sample);
         self.qpos = self.locked.qpos_from(&qpos_full);
         self.qvel = self.locked.qvel_from(&self.params.initial_qvel);
+        if self.params.block_gripper {
+            // Locked at 0 in the scene (Gymnasium zeroes them after each step).
+            for &f in &self.layout.fingers {
+                self.qpos[f] = 0.0;
+                self.qvel[f] = 0.0;
+            }
+        }
         self.scene.set_state(&self.qpos, &self.qvel)?;
         self.goal = sample.goal;
         self.t = Some(0);

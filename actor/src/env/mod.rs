@@ -6,6 +6,7 @@ pub mod annotate;
 pub mod control;
 pub mod fetch;
 pub mod obs;
+pub mod physics;
 pub mod reward;
 pub mod rotations;
 pub mod scene;
