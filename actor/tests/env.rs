@@ -304,3 +304,39 @@ fn bad_input_is_an_error_and_the_env_keeps_working() {
     let id: Result<TaskId, _> = "FetchJuggle-v4".parse();
     assert!(id.is_err());
 }
+
+#[test]
+fn vectorised_envs_reset_themselves_reproducibly() {
+    use piper_actor::env::vec_env::{VecEnv, episode_seed};
+    let config = EnvConfig {
+        task: "FetchReach-v4".parse().expect("id"),
+        control: ControlMode::Cartesian,
+        preset: Preset::Gymnasium,
+    };
+    let mut v = VecEnv::new(&config, 3).expect("vec env");
+    let first = v.reset(11).expect("reset");
+    assert_eq!(first.len(), 3);
+    // Env 1 of the vector equals a lone env reset with the same episode seed.
+    let mut lone = cartesian("FetchReach-v4");
+    let o = lone
+        .reset(episode_seed(11, 1, 0), &ResetOverrides::default())
+        .expect("reset");
+    assert_eq!(o, first[1]);
+    let actions = vec![vec![0.2, -0.1, 0.0, 0.0]; 3];
+    let mut resets = 0;
+    for t in 0..50 {
+        let steps = v.step(&actions).expect("step");
+        let s = lone.step(&actions[1]).expect("step");
+        assert_eq!(steps[1].outcome.obs, s.obs);
+        for st in &steps {
+            assert_eq!(st.outcome.truncated, t == 49);
+            resets += usize::from(st.reset_obs.is_some());
+        }
+    }
+    assert_eq!(resets, 3);
+    let next = lone
+        .reset(episode_seed(11, 1, 1), &ResetOverrides::default())
+        .expect("reset");
+    assert_eq!(v.envs()[1].observation(), &next);
+    assert!(v.step(&actions[..2]).is_err());
+}

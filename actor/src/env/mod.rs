@@ -11,3 +11,4 @@ pub mod reward;
 pub mod rotations;
 pub mod scene;
 pub mod task;
+pub mod vec_env;

@@ -1,0 +1,114 @@
+//! N environments stepped together (one actor process hosts several), with
+//! automatic resets and reproducible episode seeds.
+//!
+//! Episode k of environment i is reset with seed `episode_seed(base, i, k)`,
+//! so the same base seed and actions give the same trajectories bit for bit,
+//! whatever the number of environments stepped alongside.
+
+use super::fetch::{EnvConfig, EnvError, FetchEnv, Observation, ResetOverrides, StepOutcome};
+
+/// The reset seed of episode `episode` of environment `index` (SplitMix64 of the three).
+pub fn episode_seed(base: u64, index: usize, episode: u64) -> u64 {
+    let mut z = base
+        .wrapping_add((index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+        .wrapping_add(episode.wrapping_mul(0xBF58_476D_1CE4_E5B9));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The result of stepping one environment of a [`VecEnv`].
+#[derive(Clone, Debug)]
+pub struct VecStep {
+    /// The step itself (its `obs` is the episode's last one when truncated).
+    pub outcome: StepOutcome,
+    /// When the episode ended: the first observation of the next one.
+    pub reset_obs: Option<Observation>,
+}
+
+/// Several [`FetchEnv`]s of one configuration.
+pub struct VecEnv {
+    envs: Vec<FetchEnv>,
+    base_seed: u64,
+    episodes: Vec<u64>,
+}
+
+impl VecEnv {
+    /// `n` environments of `config`, not yet reset.
+    pub fn new(config: &EnvConfig, n: usize) -> Result<VecEnv, EnvError> {
+        let envs = (0..n)
+            .map(|_| FetchEnv::new(config))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(VecEnv {
+            envs,
+            base_seed: 0,
+            episodes: vec![0; n],
+        })
+    }
+
+    /// Number of environments.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// The environments.
+    pub fn envs(&self) -> &[FetchEnv] {
+        &self.envs
+    }
+
+    /// Resets every environment to its first episode of `base_seed`.
+    pub fn reset(&mut self, base_seed: u64) -> Result<Vec<Observation>, EnvError> {
+        self.base_seed = base_seed;
+        self.episodes.fill(0);
+        (0..self.envs.len())
+            .map(|i| self.envs[i].reset(episode_seed(base_seed, i, 0), &ResetOverrides::default()))
+            .collect()
+    }
+
+    /// Steps environment i with `actions[i]`; an environment whose episode
+    /// ends is reset to its next episode.
+    pub fn step(&mut self, actions: &[Vec<f64>]) -> Result<Vec<VecStep>, EnvError> {
+        if actions.len() != self.envs.len() {
+            return Err(EnvError::Input(format!(
+                "expected {} actions, got {}",
+                self.envs.len(),
+                actions.len()
+            )));
+        }
+        let mut out = Vec::with_capacity(actions.len());
+        for (i, (env, action)) in self.envs.iter_mut().zip(actions).enumerate() {
+            let outcome = env.step(action)?;
+            let reset_obs = if outcome.truncated || outcome.terminated {
+                self.episodes[i] += 1;
+                let seed = episode_seed(self.base_seed, i, self.episodes[i]);
+                Some(env.reset(seed, &ResetOverrides::default())?)
+            } else {
+                None
+            };
+            out.push(VecStep { outcome, reset_obs });
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn episode_seeds_are_distinct_and_stable() {
+        let mut seen = std::collections::HashSet::new();
+        for i in 0..8 {
+            for k in 0..100 {
+                assert!(seen.insert(episode_seed(42, i, k)));
+            }
+        }
+        assert_eq!(episode_seed(42, 3, 7), episode_seed(42, 3, 7));
+        assert_ne!(episode_seed(42, 3, 7), episode_seed(43, 3, 7));
+    }
+}
