@@ -1,8 +1,10 @@
 //! What crosses a PIPER process boundary.
 //!
-//! This crate will hold the fixed-size transition record, the weights message,
-//! the stats records and the iceoryx2 service names (see `DESIGN.md`). Today it
-//! only fixes the naming scheme that every other crate agrees on.
+//! Today: the fixed-size [`transition::Transition`] record and the service
+//! naming scheme. To come (distributed issue): the weights message, stats
+//! records and the iceoryx2 `ZeroCopySend` derivations.
+
+pub mod transition;
 
 /// Prefix of every iceoryx2 service of a run: `piper/<run>/<service>`.
 pub const SERVICE_PREFIX: &str = "piper";

@@ -1,0 +1,277 @@
+//! The transition record: one environment step with its analytic
+//! annotation, fixed-size and `#[repr(C)]` so it can cross a process boundary
+//! as plain bytes (zero-copy shared memory) and sit in the replay buffer as is.
+//!
+//! Every array has room for the largest Fetch task (25-D observation, 9-D
+//! action, 9 robot dofs); the `*_dim` fields say how much is used, and
+//! [`Transition::validate`] checks them and every value at the boundary.
+
+/// Layout version: bump whenever a field changes.
+pub const LAYOUT_VERSION: u32 = 1;
+/// Largest observation.
+pub const MAX_OBS: usize = 25;
+/// Goal size.
+pub const GOAL: usize = 3;
+/// Largest action (torque mode: one per robot dof).
+pub const MAX_ACTION: usize = 9;
+/// Robot dofs (7 arm joints, 2 fingers).
+pub const DOF: usize = 9;
+
+/// Contact quantities of the step.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Contact {
+    /// Mean object–table normal force (N).
+    pub object_table_normal: f32,
+    /// Robot-on-object impulse over the step (N·s, world).
+    pub robot_object_impulse: [f32; 3],
+    /// Mean finger–object normal force [r, l] (N).
+    pub finger_grip_normal: [f32; 2],
+    /// Object mass (kg), 0 without an object.
+    pub object_mass: f32,
+    /// Object sliding friction coefficient.
+    pub friction: f32,
+}
+
+/// One annotated environment step (s_t, a_t, r_t, s_{t+1}).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transition {
+    /// [`LAYOUT_VERSION`] of the writer.
+    pub layout_version: u32,
+    /// Used length of `obs`/`next_obs`.
+    pub obs_dim: u32,
+    /// Used length of `action` (and columns of `a`).
+    pub action_dim: u32,
+    /// Policy version (weights broadcast count) that chose the action.
+    pub policy_version: u32,
+    /// Actor process id within the run.
+    pub actor: u32,
+    /// Environment index within the actor.
+    pub env: u32,
+    /// Episode counter of that environment.
+    pub episode: u64,
+    /// Step within the episode (0-based).
+    pub step: u32,
+    /// 1 if the episode ended by time limit after this step.
+    pub truncated: u8,
+    /// 1 if the episode terminated (never for Fetch).
+    pub terminated: u8,
+    /// 1 if the state after the step is a success.
+    pub is_success: u8,
+    /// Padding (zero).
+    pub _pad: u8,
+    /// Reward of the step.
+    pub reward: f32,
+    /// Observation at s_t.
+    pub obs: [f32; MAX_OBS],
+    /// Observation at s_{t+1}.
+    pub next_obs: [f32; MAX_OBS],
+    /// Achieved goal at s_t.
+    pub achieved_goal: [f32; GOAL],
+    /// Achieved goal at s_{t+1}.
+    pub next_achieved_goal: [f32; GOAL],
+    /// Desired goal of the episode.
+    pub desired_goal: [f32; GOAL],
+    /// The action taken (clipped to [−1, 1]).
+    pub action: [f32; MAX_ACTION],
+    /// Joint positions at s_t.
+    pub q: [f32; DOF],
+    /// Joint velocities at s_t.
+    pub qd: [f32; DOF],
+    /// M(q_t) incl. armature, row-major.
+    pub mass: [f32; DOF * DOF],
+    /// b = C q̇ + G − τ_passive − τ_ext at s_t.
+    pub bias: [f32; DOF],
+    /// G(q_t).
+    pub gravity: [f32; DOF],
+    /// A of τ = A a + c, row-major DOF × MAX_ACTION (unused columns 0).
+    pub a: [f32; DOF * MAX_ACTION],
+    /// c of τ = A a + c.
+    pub c: [f32; DOF],
+    /// (q̇_{t+1} − q̇_t)/Δt.
+    pub qdd_obs: [f32; DOF],
+    /// Contact quantities.
+    pub contact: Contact,
+}
+
+/// Why a transition was rejected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TransitionError {
+    /// Written with another layout.
+    #[error("transition layout version {got}, expected {expected}")]
+    Version {
+        /// Ours.
+        expected: u32,
+        /// Theirs.
+        got: u32,
+    },
+    /// A dimension field is out of range or not the run's.
+    #[error("transition {field} = {got}, expected {expected}")]
+    Dimension {
+        /// The field.
+        field: &'static str,
+        /// The run's value.
+        expected: u32,
+        /// The record's.
+        got: u32,
+    },
+    /// A NaN or infinite value.
+    #[error("transition {field}[{index}] is not finite ({value})")]
+    NonFinite {
+        /// The field.
+        field: &'static str,
+        /// Index of the first bad value.
+        index: usize,
+        /// The value.
+        value: f32,
+    },
+}
+
+impl Transition {
+    /// An all-zero record of the current layout with the given dimensions.
+    pub fn zeroed(obs_dim: usize, action_dim: usize) -> Transition {
+        Transition {
+            layout_version: LAYOUT_VERSION,
+            obs_dim: obs_dim as u32,
+            action_dim: action_dim as u32,
+            policy_version: 0,
+            actor: 0,
+            env: 0,
+            episode: 0,
+            step: 0,
+            truncated: 0,
+            terminated: 0,
+            is_success: 0,
+            _pad: 0,
+            reward: 0.0,
+            obs: [0.0; MAX_OBS],
+            next_obs: [0.0; MAX_OBS],
+            achieved_goal: [0.0; GOAL],
+            next_achieved_goal: [0.0; GOAL],
+            desired_goal: [0.0; GOAL],
+            action: [0.0; MAX_ACTION],
+            q: [0.0; DOF],
+            qd: [0.0; DOF],
+            mass: [0.0; DOF * DOF],
+            bias: [0.0; DOF],
+            gravity: [0.0; DOF],
+            a: [0.0; DOF * MAX_ACTION],
+            c: [0.0; DOF],
+            qdd_obs: [0.0; DOF],
+            contact: Contact::default(),
+        }
+    }
+
+    /// Checks the layout version, that the dimensions are the run's
+    /// (`obs_dim`, `action_dim`), and that every used value is finite.
+    pub fn validate(&self, obs_dim: usize, action_dim: usize) -> Result<(), TransitionError> {
+        if self.layout_version != LAYOUT_VERSION {
+            return Err(TransitionError::Version {
+                expected: LAYOUT_VERSION,
+                got: self.layout_version,
+            });
+        }
+        for (field, got, expected) in [
+            ("obs_dim", self.obs_dim, obs_dim),
+            ("action_dim", self.action_dim, action_dim),
+        ] {
+            if got as usize != expected || expected > MAX_OBS {
+                return Err(TransitionError::Dimension {
+                    field,
+                    expected: expected as u32,
+                    got,
+                });
+            }
+        }
+        if action_dim > MAX_ACTION {
+            return Err(TransitionError::Dimension {
+                field: "action_dim",
+                expected: MAX_ACTION as u32,
+                got: self.action_dim,
+            });
+        }
+        let c = &self.contact;
+        let contact = [
+            c.object_table_normal,
+            c.robot_object_impulse[0],
+            c.robot_object_impulse[1],
+            c.robot_object_impulse[2],
+            c.finger_grip_normal[0],
+            c.finger_grip_normal[1],
+            c.object_mass,
+            c.friction,
+        ];
+        let fields: [(&'static str, &[f32]); 16] = [
+            ("reward", std::slice::from_ref(&self.reward)),
+            ("obs", &self.obs[..obs_dim]),
+            ("next_obs", &self.next_obs[..obs_dim]),
+            ("achieved_goal", &self.achieved_goal),
+            ("next_achieved_goal", &self.next_achieved_goal),
+            ("desired_goal", &self.desired_goal),
+            ("action", &self.action[..action_dim]),
+            ("q", &self.q),
+            ("qd", &self.qd),
+            ("mass", &self.mass),
+            ("bias", &self.bias),
+            ("gravity", &self.gravity),
+            ("a", &self.a),
+            ("c", &self.c),
+            ("qdd_obs", &self.qdd_obs),
+            ("contact", &contact),
+        ];
+        for (field, values) in fields {
+            if let Some((index, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(TransitionError::NonFinite {
+                    field,
+                    index,
+                    value,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn size_is_fixed_and_documented() {
+        // 1 216 bytes: one replay slot and one shared-memory sample (1e6 = 1.2 GB).
+        assert_eq!(std::mem::size_of::<Transition>(), 1216);
+        assert_eq!(std::mem::align_of::<Transition>(), 8);
+    }
+
+    #[test]
+    fn validation_rejects_bad_records() {
+        let t = Transition::zeroed(25, 4);
+        assert_eq!(t.validate(25, 4), Ok(()));
+        assert!(matches!(
+            t.validate(10, 4),
+            Err(TransitionError::Dimension {
+                field: "obs_dim",
+                ..
+            })
+        ));
+        let mut v = t;
+        v.layout_version = 0;
+        assert!(matches!(
+            v.validate(25, 4),
+            Err(TransitionError::Version { .. })
+        ));
+        let mut n = t;
+        n.bias[3] = f32::NAN;
+        assert_eq!(
+            n.validate(25, 4).map_err(|e| e.to_string()),
+            Err("transition bias[3] is not finite (NaN)".to_string())
+        );
+        let mut unused = t;
+        unused.obs[24] = f32::INFINITY;
+        assert!(unused.validate(24, 4).is_err(), "dims must match");
+        let mut ok = Transition::zeroed(10, 4);
+        ok.obs[20] = f32::NAN; // beyond obs_dim: unused
+        assert_eq!(ok.validate(10, 4), Ok(()));
+    }
+}
