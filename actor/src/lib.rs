@@ -2,3 +2,4 @@
 //! [`piper_oracle::Model`] the oracle reads, and annotated with its dynamics.
 
 pub mod env;
+pub mod record;

@@ -340,3 +340,31 @@ fn vectorised_envs_reset_themselves_reproducibly() {
     assert_eq!(v.envs()[1].observation(), &next);
     assert!(v.step(&actions[..2]).is_err());
 }
+
+#[test]
+fn steps_become_valid_transition_records() {
+    use piper_actor::record::{Origin, record};
+    let mut e = cartesian("FetchPickAndPlace-v4");
+    let mut obs = e.reset(4, &ResetOverrides::default()).expect("reset");
+    for t in 0..3u32 {
+        let action = [0.4, -0.3, 1.7, -1.0];
+        let out = e.step(&action).expect("step");
+        let rec = record(
+            &obs,
+            &action,
+            &out,
+            e.annotation(),
+            Origin {
+                step: t,
+                ..Origin::default()
+            },
+        );
+        rec.validate(25, 4).expect("valid record");
+        assert_eq!(rec.action[2], 1.0, "clipped");
+        assert_eq!(rec.obs[0], obs.observation[0] as f32);
+        assert_eq!(rec.next_obs[3], out.obs.observation[3] as f32);
+        assert_eq!(rec.mass[10], e.annotation().mass[(1, 1)] as f32);
+        assert_eq!(rec.a[9 + 2], e.annotation().a[(1, 2)] as f32);
+        obs = out.obs;
+    }
+}
