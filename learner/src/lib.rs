@@ -1,4 +1,6 @@
 //! PIPER learner: networks, algorithms, replay with HER and the physics penalty.
 //!
-//! Not implemented yet (issues: learner, PIPER). The crate exists so the
-//! dependency direction of `DESIGN.md` holds from the start.
+//! Today: the replay buffer with HER ([`replay`]). The networks and
+//! algorithms (burn) come with the learner issue.
+
+pub mod replay;

@@ -1,0 +1,272 @@
+//! Replay buffer with hindsight experience replay (HER).
+//!
+//! Episodes are stored whole (a transition becomes sampleable when its
+//! episode ends) in a ring of fixed-size [`Transition`] slots, `max_len`
+//! slots per episode, so memory is bounded by `capacity × 1 216 bytes`
+//! (1e6 transitions ≈ 1.2 GB). Goals are relabelled at sample time with the
+//! `future` strategy: with probability `1 − 1/(1 + k)` (k = 4 → 0.8) the
+//! desired goal of a sampled step t is replaced by the achieved goal after a
+//! uniformly drawn step j ∈ [t, T) of the same episode, and the reward is
+//! recomputed by the environment's batched reward function — what
+//! Stable-Baselines3's `HerReplayBuffer` does.
+
+use piper_protocol::transition::{GOAL, Transition};
+use rand::{Rng, RngExt};
+use std::collections::HashMap;
+
+/// How rewards are recomputed for relabelled goals:
+/// `reward(achieved, desired, out)` over a batch (the env's `compute_reward`).
+pub type RewardFn = dyn Fn(&[[f64; GOAL]], &[[f64; GOAL]], &mut [f32]) + Send + Sync;
+
+/// Replay configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReplayConfig {
+    /// Transitions kept (rounded down to whole episodes of `max_len`).
+    pub capacity: usize,
+    /// Longest episode (Fetch: 50).
+    pub max_len: usize,
+    /// HER relabelling ratio k (0 disables HER).
+    pub her_k: usize,
+}
+
+/// A sampled batch.
+#[derive(Clone, Debug, Default)]
+pub struct Batch {
+    /// The transitions, with `desired_goal` and `reward` relabelled.
+    pub transitions: Vec<Transition>,
+    /// Which of them were relabelled.
+    pub relabelled: Vec<bool>,
+}
+
+/// The replay buffer.
+pub struct Replay {
+    config: ReplayConfig,
+    slots: Vec<Transition>,
+    /// Length of the episode in each episode slot (0 = empty).
+    lengths: Vec<usize>,
+    /// Next episode slot to write.
+    head: usize,
+    /// Episodes being collected, per (actor, env).
+    open: HashMap<(u32, u32), Vec<Transition>>,
+    stored: usize,
+    /// Episode slots written at least once.
+    filled: usize,
+    reward: Box<RewardFn>,
+}
+
+impl Replay {
+    /// An empty buffer.
+    pub fn new(config: ReplayConfig, reward: Box<RewardFn>) -> Replay {
+        let episodes = (config.capacity / config.max_len.max(1)).max(1);
+        Replay {
+            slots: Vec::with_capacity(episodes * config.max_len),
+            lengths: vec![0; episodes],
+            head: 0,
+            open: HashMap::new(),
+            stored: 0,
+            filled: 0,
+            config,
+            reward,
+        }
+    }
+
+    /// Transitions that can be sampled (complete episodes).
+    pub fn len(&self) -> usize {
+        self.stored
+    }
+
+    /// Whether nothing can be sampled yet.
+    pub fn is_empty(&self) -> bool {
+        self.stored == 0
+    }
+
+    /// Bytes of transition storage at full capacity.
+    pub fn capacity_bytes(&self) -> usize {
+        self.lengths.len() * self.config.max_len * std::mem::size_of::<Transition>()
+    }
+
+    /// Adds a (validated) transition; the episode is committed when its last
+    /// step (`truncated` or `terminated`) arrives or it reaches `max_len`.
+    pub fn push(&mut self, t: Transition) {
+        let key = (t.actor, t.env);
+        let ep = self.open.entry(key).or_default();
+        if ep.first().is_some_and(|f| f.episode != t.episode) {
+            // A new episode started before the old one ended (actor restart):
+            // the unfinished one is dropped, never half-stored.
+            ep.clear();
+        }
+        let done = t.truncated != 0 || t.terminated != 0;
+        ep.push(t);
+        if done || ep.len() >= self.config.max_len {
+            let ep = self.open.remove(&key).unwrap_or_default();
+            self.commit(&ep);
+        }
+    }
+
+    fn commit(&mut self, ep: &[Transition]) {
+        let m = self.config.max_len;
+        let slot = self.head;
+        let base = slot * m;
+        if self.slots.len() < base + m {
+            self.slots.resize(base + m, Transition::zeroed(0, 0));
+        }
+        self.slots[base..base + ep.len()].copy_from_slice(ep);
+        self.stored = self.stored - self.lengths[slot] + ep.len();
+        self.lengths[slot] = ep.len();
+        self.head = (self.head + 1) % self.lengths.len();
+        self.filled = (self.filled + 1).min(self.lengths.len());
+    }
+
+    /// Samples `n` transitions uniformly (over stored transitions), relabelling
+    /// goals with HER 'future'. Empty if nothing is stored.
+    pub fn sample(&self, n: usize, rng: &mut impl Rng, out: &mut Batch) {
+        out.transitions.clear();
+        out.relabelled.clear();
+        if self.stored == 0 {
+            return;
+        }
+        let m = self.config.max_len;
+        let p_future = if self.config.her_k == 0 {
+            0.0
+        } else {
+            1.0 - 1.0 / (1.0 + self.config.her_k as f64)
+        };
+        // Slots fill in order, so the filled ones are 0..filled.
+        let filled = self.filled;
+        let mut achieved = Vec::with_capacity(n);
+        let mut desired = Vec::with_capacity(n);
+        while out.transitions.len() < n {
+            // Uniform over transitions: draw a slot position, reject empty ones.
+            let e = rng.random_range(0..filled);
+            let len = self.lengths[e];
+            let t = rng.random_range(0..m);
+            if t >= len {
+                continue;
+            }
+            let mut tr = self.slots[e * m + t];
+            let relabel = rng.random::<f64>() < p_future;
+            if relabel {
+                let j = rng.random_range(t..len);
+                tr.desired_goal = self.slots[e * m + j].next_achieved_goal;
+            }
+            achieved.push(tr.next_achieved_goal.map(f64::from));
+            desired.push(tr.desired_goal.map(f64::from));
+            out.transitions.push(tr);
+            out.relabelled.push(relabel);
+        }
+        let mut rewards = vec![0.0f32; n];
+        (self.reward)(&achieved, &desired, &mut rewards);
+        for (t, r) in out.transitions.iter_mut().zip(rewards) {
+            t.reward = r;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn sparse(a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]) {
+        for ((a, d), o) in a.iter().zip(d).zip(out) {
+            let dist =
+                ((a[0] - d[0]).powi(2) + (a[1] - d[1]).powi(2) + (a[2] - d[2]).powi(2)).sqrt();
+            *o = -f32::from(u8::from(dist > 0.05));
+        }
+    }
+
+    /// Episode `ep` of env `env`: the achieved goal after step t is (ep, t, env).
+    fn episode(env: u32, ep: u64, len: usize) -> Vec<Transition> {
+        (0..len)
+            .map(|t| {
+                let mut tr = Transition::zeroed(25, 4);
+                tr.env = env;
+                tr.episode = ep;
+                tr.step = t as u32;
+                tr.next_achieved_goal = [ep as f32, t as f32, env as f32];
+                tr.desired_goal = [100.0, 100.0, 100.0];
+                tr.reward = -1.0;
+                tr.truncated = u8::from(t + 1 == len);
+                tr
+            })
+            .collect()
+    }
+
+    #[test]
+    fn her_future_relabels_within_the_episode_and_recomputes_rewards() {
+        let mut r = Replay::new(
+            ReplayConfig {
+                capacity: 1000,
+                max_len: 50,
+                her_k: 4,
+            },
+            Box::new(sparse),
+        );
+        for ep in 0..5 {
+            for t in episode(1, ep, 50) {
+                r.push(t);
+            }
+        }
+        assert_eq!(r.len(), 250);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(0);
+        let mut b = Batch::default();
+        r.sample(20_000, &mut rng, &mut b);
+        let mut relabelled = 0;
+        let mut successes = 0;
+        for (t, &rel) in b.transitions.iter().zip(&b.relabelled) {
+            if rel {
+                relabelled += 1;
+                // The new goal is a future achieved goal of the same episode.
+                assert_eq!(t.desired_goal[0], t.episode as f32);
+                assert!(t.desired_goal[1] >= t.step as f32 && t.desired_goal[1] < 50.0);
+                let expect = if t.desired_goal[1] == t.step as f32 {
+                    0.0
+                } else {
+                    -1.0
+                };
+                assert_eq!(t.reward, expect, "reward recomputed");
+                successes += usize::from(t.reward == 0.0);
+            } else {
+                assert_eq!(t.desired_goal, [100.0; 3]);
+                assert_eq!(t.reward, -1.0);
+            }
+        }
+        let frac = relabelled as f64 / b.transitions.len() as f64;
+        assert!((frac - 0.8).abs() < 0.01, "future_p = 0.8: {frac}");
+        assert!(successes > 0);
+    }
+
+    #[test]
+    fn only_whole_episodes_are_sampled_and_memory_is_bounded() {
+        let mut r = Replay::new(
+            ReplayConfig {
+                capacity: 100,
+                max_len: 50,
+                her_k: 0,
+            },
+            Box::new(sparse),
+        );
+        for t in episode(0, 0, 50).into_iter().take(30) {
+            r.push(t);
+        }
+        assert_eq!(r.len(), 0, "episode still open");
+        // A restarted actor begins a new episode: the unfinished one is dropped.
+        for t in episode(0, 1, 50) {
+            r.push(t);
+        }
+        assert_eq!(r.len(), 50);
+        for ep in 2..6 {
+            for t in episode(0, ep, 50) {
+                r.push(t);
+            }
+        }
+        assert_eq!(r.len(), 100, "two episode slots");
+        assert_eq!(r.capacity_bytes(), 100 * 1216);
+        let mut b = Batch::default();
+        r.sample(500, &mut rand_pcg::Pcg64::seed_from_u64(1), &mut b);
+        assert!(
+            b.transitions.iter().all(|t| t.episode >= 4),
+            "only the newest two episodes remain"
+        );
+    }
+}
