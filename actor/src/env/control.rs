@@ -155,7 +155,7 @@ impl Default for CartesianGains {
             kr: 5.0,
             kn: 4.0,
             dn: 4.0,
-            finger_force: 1500.0,
+            finger_force: 750.0,
             finger_damping: 0.0,
             epsilon: 0.03,
         }

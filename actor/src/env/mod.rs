@@ -10,5 +10,6 @@ pub mod physics;
 pub mod reward;
 pub mod rotations;
 pub mod scene;
+pub mod scripted;
 pub mod task;
 pub mod vec_env;

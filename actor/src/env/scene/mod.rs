@@ -200,6 +200,11 @@ impl Scene {
             dt,
             num_solver_iterations: opts.substeps,
             friction_model: FrictionModel::Coulomb,
+            // rapier otherwise keeps a pair's contact points until the bodies
+            // have moved 5 cm relative to each other: a finger lifted off the
+            // cube kept pushing it through stale points (found by the
+            // scripted Push controller).
+            contact_recycling: false,
             ..IntegrationParameters::default()
         };
         let g = &model.opt.gravity;
