@@ -26,14 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect()
     };
     let (qpos, qvel) = (read("qpos").ok_or("qpos")?, read("qvel").ok_or("qvel")?);
-    let names = [
-        "robot0:slide0",
-        "robot0:slide1",
-        "robot0:slide2",
-        "robot0:torso_lift_joint",
-        "robot0:head_pan_joint",
-        "robot0:head_tilt_joint",
-    ];
+    let names = piper_actor::env::fetch::LOCKED_JOINTS;
     let ids = names
         .iter()
         .map(|n| full.joint(n).ok_or(format!("no joint {n}")))

@@ -9,14 +9,7 @@ use std::path::PathBuf;
 
 type TestResult = Result<(), Box<dyn std::error::Error>>;
 
-const LOCKED: [&str; 6] = [
-    "robot0:slide0",
-    "robot0:slide1",
-    "robot0:slide2",
-    "robot0:torso_lift_joint",
-    "robot0:head_pan_joint",
-    "robot0:head_tilt_joint",
-];
+use piper_actor::env::fetch::LOCKED_JOINTS as LOCKED;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")

@@ -113,8 +113,9 @@ pub enum EnvError {
     Input(String),
 }
 
-/// Joints locked at their reset values.
-const LOCKED: [&str; 6] = [
+/// The Fetch joints the environments lock at their reset values (base
+/// slides, torso lift, head).
+pub const LOCKED_JOINTS: [&str; 6] = [
     "robot0:slide0",
     "robot0:slide1",
     "robot0:slide2",
@@ -161,7 +162,7 @@ impl FetchEnv {
         let params = config.task.params();
         let path = assets_dir().join("fetch").join(params.model_file);
         let full = piper_oracle::mjcf::load(&path)?;
-        let locked_ids = LOCKED
+        let locked_ids = LOCKED_JOINTS
             .iter()
             .map(|n| {
                 full.joint(n)
