@@ -1,6 +1,8 @@
 //! PIPER learner: networks, algorithms, replay with HER and the physics penalty.
 //!
-//! Today: the replay buffer with HER ([`replay`]). The networks and
+//! Today: the replay buffer with HER ([`replay`]) and the running
+//! observation normaliser ([`normalize`]). The networks and
 //! algorithms (burn) come with the learner issue.
 
+pub mod normalize;
 pub mod replay;
