@@ -151,6 +151,9 @@ pub struct FetchEnv {
     obs: Observation,
     annotation: Annotation,
     qfrc_contact: Vec<f64>,
+    /// Scratch grip-site Jacobians (3 × nv).
+    jacp: Matrix3xX<f64>,
+    jacr: Matrix3xX<f64>,
     object_mass: f64,
     friction: f64,
     success: bool,
@@ -238,6 +241,8 @@ impl FetchEnv {
             qpos: q0,
             qvel: vec![0.0; nv],
             qfrc_contact: vec![0.0; nv],
+            jacp: Matrix3xX::zeros(nv),
+            jacr: Matrix3xX::zeros(nv),
             goal: [0.0; 3],
             t: None,
             obs: Observation::default(),
@@ -355,13 +360,17 @@ impl FetchEnv {
             )));
         }
         finite("action", action)?;
-        let a: Vec<f64> = action.iter().map(|x| x.clamp(-1.0, 1.0)).collect();
+        let mut clipped = [0.0; N];
+        for (c, x) in clipped.iter_mut().zip(action) {
+            *c = x.clamp(-1.0, 1.0);
+        }
+        let a = &clipped[..action.len()];
         let state = self.robot_state()?;
         let affine = match self.control {
             ControlMode::Cartesian => self.cartesian.affine(&state),
             ControlMode::Torque => self.torque.clone(),
         };
-        let tau = affine.apply(&a);
+        let tau = affine.apply(a);
         let ann = &mut self.annotation;
         ann.q = state.q;
         ann.qd = state.qd;
@@ -467,10 +476,8 @@ impl FetchEnv {
     fn robot_state(&mut self) -> Result<RobotState, EnvError> {
         let model = &self.locked.model;
         let d = &self.data;
-        let nv = model.nv;
-        let mut jacp = Matrix3xX::zeros(nv);
-        let mut jacr = Matrix3xX::zeros(nv);
-        jacobian::site(model, d, self.layout.grip_site, &mut jacp, &mut jacr)?;
+        let (jacp, jacr) = (&mut self.jacp, &mut self.jacr);
+        jacobian::site(model, d, self.layout.grip_site, jacp, jacr)?;
         let mut jac = SMatrix::<f64, 6, N>::zeros();
         for c in 0..N {
             for r in 0..3 {
