@@ -47,21 +47,28 @@ pub enum SceneError {
     Oracle(#[from] OracleError),
 }
 
-/// `Err(Dimension)` unless `v.len() == n`, `Err(NonFinite)` on the first NaN/∞.
+/// `Err(Dimension)` unless `v.len() == n`, `Err(NonFinite)` on the first NaN/∞
+/// (the oracle's [`piper_oracle::error::check_vector`], as scene errors).
 pub(crate) fn check_input(field: &'static str, v: &[f64], n: usize) -> Result<(), SceneError> {
-    if v.len() != n {
-        return Err(SceneError::Dimension {
+    piper_oracle::error::check_vector(field, v, n).map_err(|e| match e {
+        OracleError::Dimension {
             field,
-            expected: n,
-            got: v.len(),
-        });
-    }
-    if let Some((index, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(SceneError::NonFinite {
+            expected,
+            got,
+        } => SceneError::Dimension {
+            field,
+            expected,
+            got,
+        },
+        OracleError::NonFinite {
             field,
             index,
             value,
-        });
-    }
-    Ok(())
+        } => SceneError::NonFinite {
+            field,
+            index,
+            value,
+        },
+        other => SceneError::Oracle(other),
+    })
 }
