@@ -77,6 +77,18 @@ impl RunningNorm {
         self.count += n;
     }
 
+    /// The statistics as the policy's f32 `(μ, s = 1/√(σ² + ε))`, what
+    /// [`piper_protocol::policy::normalize_into`] applies.
+    pub fn export(&self) -> (Vec<f32>, Vec<f32>) {
+        let mean = self.mean.iter().map(|&m| m as f32).collect();
+        let scale = self
+            .var
+            .iter()
+            .map(|&v| (1.0 / (v + self.epsilon).sqrt()) as f32)
+            .collect();
+        (mean, scale)
+    }
+
     /// Normalises rows in place.
     pub fn normalize(&self, rows: &mut [f32]) {
         let d = self.dim();

@@ -1,6 +1,6 @@
-//! Networks (burn 0.22, `flex` backend): the MLP the actors and critics are
-//! made of, and the parameter utilities every algorithm uses (flat weight
-//! vectors for the actors, Polyak target updates).
+//! burn networks and parameter utilities.
 
+pub mod critic;
 pub mod mlp;
 pub mod params;
+pub mod policy;

@@ -1,0 +1,156 @@
+//! Twin Delayed DDPG (Fujimoto et al. 2018), as Stable-Baselines3's `TD3.train`.
+//!
+//! Per update, on a batch (s, a, r, s', d):
+//! 1. Target policy smoothing: `a' = clip(μ̄(s') + clip(ε, −c, c), −1, 1)`,
+//!    `ε ∼ N(0, σ̃²)`.
+//! 2. Clipped double-Q target: `y = r + γ (1 − d) min_k Q̄_k(s', a')`.
+//! 3. Critic loss `L_Q = Σ_k E[(Q_k(s, a) − y)²]`, one Adam step.
+//! 4. Every `policy_delay` updates: actor loss `L_μ = −E[Q₁(s, μ(s))]
+//!    (+ λ L_phys(μ(s)))`, one Adam step, then Polyak on both targets:
+//!    `Q̄ ← τ Q + (1 − τ) Q̄`, `μ̄ ← τ μ + (1 − τ) μ̄`.
+
+use super::{
+    ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, load_module, save_module, scalar,
+};
+use crate::batch::TensorBatch;
+use crate::nets::params::soft_update;
+use crate::nets::policy::PolicyNet;
+use crate::noise::{LearnerRng, normal};
+use burn::prelude::*;
+use piper_protocol::policy::PolicyKind;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// TD3 hyperparameters (defaults: SB3 / rl-baselines3-zoo).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Td3Config {
+    /// Actor and target updates every this many critic updates.
+    pub policy_delay: usize,
+    /// σ̃ of the target smoothing noise.
+    pub target_noise: f32,
+    /// c: the smoothing noise is clipped to ±c.
+    pub noise_clip: f32,
+    /// σ of the actors' Gaussian exploration noise.
+    pub action_noise: f32,
+    /// Critics in the ensemble.
+    pub n_critics: usize,
+}
+
+impl Default for Td3Config {
+    fn default() -> Self {
+        Td3Config {
+            policy_delay: 2,
+            target_noise: 0.2,
+            noise_clip: 0.5,
+            action_noise: 0.1,
+            n_critics: 2,
+        }
+    }
+}
+
+/// A TD3 learner.
+pub struct Td3 {
+    common: Common,
+    cfg: Td3Config,
+    nets: Nets,
+    /// μ̄ (plain).
+    actor_target: PolicyNet,
+    /// Critic updates done (decides the delayed actor steps).
+    updates: u64,
+}
+
+impl Td3 {
+    /// A fresh learner (parameters drawn at once, actor first).
+    pub fn new(common: Common, cfg: &Td3Config, device: &Device) -> Td3 {
+        let nets = Nets::new(&common, PolicyKind::Deterministic, cfg.n_critics, 1, device);
+        Td3 {
+            actor_target: nets.actor.clone().valid().fork(device),
+            common,
+            cfg: cfg.clone(),
+            nets,
+            updates: 0,
+        }
+    }
+}
+
+impl OffPolicy for Td3 {
+    fn update(
+        &mut self,
+        batch: &TensorBatch,
+        rng: &mut LearnerRng,
+        penalty: Option<&dyn ActorPenalty>,
+    ) -> Losses {
+        let (b, a_dim, lr) = (batch.len, self.common.action_dim, self.common.lr);
+        let device = batch.x.device();
+        let mut out = Losses::default();
+        // 1–2. smoothed target
+        let c = self.cfg.noise_clip;
+        let eps = normal(rng, b, a_dim, &device)
+            .mul_scalar(self.cfg.target_noise)
+            .clamp(-c, c);
+        let a_next = (self.actor_target.deterministic(batch.next_x.clone()) + eps).clamp(-1.0, 1.0);
+        let q_next = self
+            .nets
+            .target
+            .min(batch.next_x.clone(), a_next)
+            .unwrap_or_else(|| batch.reward.zeros_like());
+        let y = batch.reward.clone() + (batch.not_done.clone() * q_next).mul_scalar(self.common.gamma);
+        // 3. critic: Σ_k E[(Q_k − y)²]
+        if let Some(loss) = self
+            .nets
+            .critic
+            .forward(batch.x.clone(), batch.action.clone())
+            .into_iter()
+            .map(|q| (q - y.clone()).square().mean())
+            .reduce(|s, l| s + l)
+        {
+            let v = self.nets.step_critic(loss, lr);
+            out.push("critic_loss", v);
+        }
+        self.updates += 1;
+        // 4. delayed actor and targets
+        if self.updates.is_multiple_of(self.cfg.policy_delay.max(1) as u64) {
+            let a_pi = self.nets.actor.deterministic(batch.x.clone());
+            let q1 = self
+                .nets
+                .critic
+                .valid()
+                .first(batch.x.clone(), a_pi.clone())
+                .unwrap_or_else(|| batch.reward.zeros_like());
+            let mut actor_loss = q1.mean().neg();
+            out.push("actor_loss", scalar(actor_loss.clone().inner()));
+            if let Some(p) = penalty.and_then(|p| p.penalty(batch, a_pi, &mut out)) {
+                actor_loss = actor_loss + p;
+            }
+            self.nets.step_actor(actor_loss, lr);
+            self.nets.update_target(self.common.tau);
+            self.actor_target =
+                soft_update(self.actor_target.clone(), &self.nets.actor, self.common.tau);
+        }
+        out
+    }
+
+    fn policy(&self) -> &PolicyNet {
+        &self.nets.actor
+    }
+
+    fn save(&self, dir: &Path) -> Result<(), CheckpointError> {
+        self.nets.save(dir)?;
+        save_module(&self.actor_target, dir, "actor_target")?;
+        let path = dir.join("td3_updates.txt");
+        std::fs::write(&path, self.updates.to_string()).map_err(|e| CheckpointError::new(&path, e))
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<(), CheckpointError> {
+        self.nets.load(dir)?;
+        self.actor_target = load_module(self.actor_target.clone(), dir, "actor_target")?;
+        let path = dir.join("td3_updates.txt");
+        let text = std::fs::read_to_string(&path).map_err(|e| CheckpointError::new(&path, e))?;
+        self.updates = text
+            .trim()
+            .parse()
+            .map_err(|e| CheckpointError::new(&path, e))?;
+        Ok(())
+    }
+}

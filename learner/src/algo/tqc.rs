@@ -1,0 +1,176 @@
+//! Truncated Quantile Critics (Kuznetsov et al. 2020), as sb3-contrib's
+//! `TQC.train`: SAC's actor and temperature with N distributional critics of
+//! M quantiles each, whose pooled target distribution is truncated.
+//!
+//! Per update, on a batch (s, a, r, s', d):
+//! 1. Fresh actions `ã ∼ π(·|s)` and the α step (as [`super::sac`]).
+//! 2. Target: `a' ∼ π(·|s')`; pool the N·M target quantiles `Z̄_k^j(s', a')`,
+//!    sort them, keep the smallest `N·M − N·d` (d = quantiles dropped per net):
+//!    `y_i = r + γ (1 − d) (z_(i) − α log π(a'|s'))`, i = 1..N(M − d).
+//! 3. Critic loss, the quantile Huber loss averaged over everything:
+//!    `L = mean_{k,j,i} |τ_j − 𝟙(y_i − Z_k^j < 0)| · ρ(y_i − Z_k^j)`,
+//!    `τ_j = (j + ½)/M`, `ρ(u) = ½u²` if `|u| ≤ 1` else `|u| − ½`.
+//! 4. Actor loss `L_π = E[α log π(ã|s) − mean_{k,j} Z_k^j(s, ã)] (+ λ L_phys(ã))`.
+//! 5. Polyak on the critics.
+
+use super::entropy::Entropy;
+use super::{ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, scalar};
+use crate::batch::TensorBatch;
+use crate::nets::policy::PolicyNet;
+use crate::noise::{LearnerRng, normal};
+use burn::prelude::*;
+use piper_protocol::policy::PolicyKind;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// TQC hyperparameters (defaults: sb3-contrib / rl-baselines3-zoo Fetch).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TqcConfig {
+    /// N, the number of critics.
+    pub n_critics: usize,
+    /// M, quantiles per critic.
+    pub n_quantiles: usize,
+    /// d, the largest quantiles of each net dropped from the target.
+    pub top_quantiles_to_drop_per_net: usize,
+    /// Initial α.
+    pub ent_coef_init: f32,
+    /// Tune α.
+    pub auto_entropy: bool,
+    /// Target entropy H̄; `None` = −dim(A).
+    pub target_entropy: Option<f32>,
+}
+
+impl Default for TqcConfig {
+    fn default() -> Self {
+        TqcConfig {
+            n_critics: 2,
+            n_quantiles: 25,
+            top_quantiles_to_drop_per_net: 2,
+            ent_coef_init: 1.0,
+            auto_entropy: true,
+            target_entropy: None,
+        }
+    }
+}
+
+/// The quantile Huber loss of `current` `[B, M]` against `target` `[B, T]`
+/// (plain), averaged over B·M·T (`sum_over_quantiles = False`).
+pub fn quantile_huber_loss(current: Tensor<2>, target: Tensor<2>) -> Tensor<1> {
+    let [_, m] = current.dims();
+    let device = current.device();
+    let delta = target.unsqueeze_dim::<3>(1) - current.unsqueeze_dim::<3>(2); // [B, M, T]
+    let abs = delta.clone().abs();
+    let huber = delta
+        .clone()
+        .square()
+        .mul_scalar(0.5)
+        .mask_where(abs.clone().greater_elem(1.0), abs.sub_scalar(0.5));
+    let taus: Vec<f32> = (0..m).map(|j| (j as f32 + 0.5) / m as f32).collect();
+    let tau = Tensor::<3>::from_data(TensorData::new(taus, [1, m, 1]), &device);
+    let below = delta.inner().lower_elem(0.0).float();
+    let weight = (tau - below).abs();
+    (huber * weight).mean()
+}
+
+/// A TQC learner.
+pub struct Tqc {
+    common: Common,
+    cfg: TqcConfig,
+    nets: Nets,
+    entropy: Entropy,
+}
+
+impl Tqc {
+    /// A fresh learner (parameters drawn at once, actor first).
+    pub fn new(common: Common, cfg: &TqcConfig, device: &Device) -> Tqc {
+        let nets = Nets::new(
+            &common,
+            PolicyKind::SquashedGaussian,
+            cfg.n_critics,
+            cfg.n_quantiles,
+            device,
+        );
+        let target_entropy = cfg
+            .auto_entropy
+            .then(|| cfg.target_entropy.unwrap_or(-(common.action_dim as f32)));
+        let ad = device.clone().autodiff();
+        Tqc {
+            entropy: Entropy::new(cfg.ent_coef_init, target_entropy, common.lr, &ad),
+            common,
+            cfg: cfg.clone(),
+            nets,
+        }
+    }
+}
+
+impl OffPolicy for Tqc {
+    fn update(
+        &mut self,
+        batch: &TensorBatch,
+        rng: &mut LearnerRng,
+        penalty: Option<&dyn ActorPenalty>,
+    ) -> Losses {
+        let (b, a_dim, lr) = (batch.len, self.common.action_dim, self.common.lr);
+        let device = batch.x.device();
+        let mut out = Losses::default();
+        // 1. fresh actions and the temperature step
+        let (a_pi, logp) = self
+            .nets
+            .actor
+            .sample_squashed(batch.x.clone(), normal(rng, b, a_dim, &device));
+        let alpha = self.entropy.alpha();
+        let alpha_loss = self.entropy.update(logp.clone().inner());
+        // 2. truncated pooled target
+        let (a_next, logp_next) = self
+            .nets
+            .actor
+            .valid()
+            .sample_squashed(batch.next_x.clone(), normal(rng, b, a_dim, &device));
+        let pooled = Tensor::cat(self.nets.target.forward(batch.next_x.clone(), a_next), 1).sort(1);
+        let n = self.cfg.n_critics;
+        let keep = n * (self.cfg.n_quantiles - self.cfg.top_quantiles_to_drop_per_net);
+        let z = pooled.slice(s![.., 0..keep]) - logp_next.mul_scalar(alpha);
+        let y = batch.reward.clone() + (batch.not_done.clone() * z).mul_scalar(self.common.gamma);
+        // 3. quantile Huber loss, averaged over the critics
+        let current = self.nets.critic.forward(batch.x.clone(), batch.action.clone());
+        let nc = current.len().max(1) as f64;
+        if let Some(loss) = current
+            .into_iter()
+            .map(|q| quantile_huber_loss(q, y.clone()))
+            .reduce(|s, l| s + l)
+        {
+            let v = self.nets.step_critic(loss.div_scalar(nc), lr);
+            out.push("critic_loss", v);
+        }
+        // 4. actor on the mean of all quantiles
+        let q_pi = Tensor::cat(self.nets.critic.valid().forward(batch.x.clone(), a_pi.clone()), 1)
+            .mean_dim(1);
+        let mut actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
+        out.push("actor_loss", scalar(actor_loss.clone().inner()));
+        if let Some(p) = penalty.and_then(|p| p.penalty(batch, a_pi, &mut out)) {
+            actor_loss = actor_loss + p;
+        }
+        self.nets.step_actor(actor_loss, lr);
+        // 5.
+        self.nets.update_target(self.common.tau);
+        out.push("alpha", alpha);
+        out.push("alpha_loss", alpha_loss);
+        out.push("entropy", -scalar(logp.inner().mean()));
+        out
+    }
+
+    fn policy(&self) -> &PolicyNet {
+        &self.nets.actor
+    }
+
+    fn save(&self, dir: &Path) -> Result<(), CheckpointError> {
+        self.nets.save(dir)?;
+        self.entropy.save(dir)
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<(), CheckpointError> {
+        self.nets.load(dir)?;
+        self.entropy.load(dir)
+    }
+}

@@ -1,0 +1,307 @@
+//! The training configuration: what a preset file sets and what a run writes
+//! back as its resolved `config.toml`. Every table and key is checked:
+//! unknown keys are errors naming the key.
+//!
+//! Defaults are rl-baselines3-zoo's FetchReach SAC+HER values; presets
+//! override per task × algorithm.
+
+use crate::algo::ppo::PpoConfig;
+use crate::algo::sac::SacConfig;
+use crate::algo::td3::Td3Config;
+use crate::algo::tqc::TqcConfig;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// The algorithms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AlgoName {
+    /// Soft Actor-Critic.
+    Sac,
+    /// Twin Delayed DDPG.
+    Td3,
+    /// Truncated Quantile Critics.
+    Tqc,
+    /// Proximal Policy Optimization.
+    Ppo,
+}
+
+impl AlgoName {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            AlgoName::Sac => "sac",
+            AlgoName::Td3 => "td3",
+            AlgoName::Tqc => "tqc",
+            AlgoName::Ppo => "ppo",
+        }
+    }
+
+    /// Wire code (weights header).
+    pub fn code(self) -> u32 {
+        match self {
+            AlgoName::Sac => 1,
+            AlgoName::Td3 => 2,
+            AlgoName::Tqc => 3,
+            AlgoName::Ppo => 4,
+        }
+    }
+}
+
+impl fmt::Display for AlgoName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for AlgoName {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "sac" => Ok(AlgoName::Sac),
+            "td3" => Ok(AlgoName::Td3),
+            "tqc" => Ok(AlgoName::Tqc),
+            "ppo" => Ok(AlgoName::Ppo),
+            other => Err(format!("unknown algorithm '{other}' (sac, td3, tqc, ppo)")),
+        }
+    }
+}
+
+/// `[run]`: what to train and for how long.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunConfig {
+    /// Gymnasium id, e.g. `FetchReach-v4`.
+    pub task: String,
+    /// Algorithm.
+    pub algo: AlgoName,
+    /// Seed of everything (networks, noise, episodes).
+    pub seed: u64,
+    /// Environment steps (transitions) to collect.
+    pub steps: u64,
+    /// Environments stepped together.
+    pub n_envs: usize,
+    /// Evaluate every this many environment steps.
+    pub eval_every: u64,
+    /// Deterministic evaluation episodes.
+    pub eval_episodes: usize,
+    /// Checkpoint about every this many environment steps (0 = only at the end).
+    pub checkpoint_every: u64,
+    /// Physical parameters: `gymnasium` or `paper`.
+    pub env_preset: String,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            task: "FetchReach-v4".into(),
+            algo: AlgoName::Sac,
+            seed: 0,
+            steps: 20_000,
+            n_envs: 1,
+            eval_every: 1000,
+            eval_episodes: 100,
+            checkpoint_every: 10_000,
+            env_preset: "gymnasium".into(),
+        }
+    }
+}
+
+/// `[net]`: networks and optimisation shared by every algorithm.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NetConfig {
+    /// Policy hidden widths.
+    pub actor_hidden: Vec<usize>,
+    /// Critic (or value) hidden widths.
+    pub critic_hidden: Vec<usize>,
+    /// Adam step size.
+    pub learning_rate: f64,
+    /// Discount γ.
+    pub gamma: f32,
+    /// Normalise observations and goals with running statistics.
+    pub normalize: bool,
+    /// Clip of normalised inputs.
+    pub obs_clip: f32,
+}
+
+impl Default for NetConfig {
+    fn default() -> Self {
+        NetConfig {
+            actor_hidden: vec![64, 64],
+            critic_hidden: vec![64, 64],
+            learning_rate: 1e-3,
+            gamma: 0.95,
+            normalize: true,
+            obs_clip: 10.0,
+        }
+    }
+}
+
+/// `[off_policy]`: replay and update schedule of SAC, TD3 and TQC.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OffPolicyConfig {
+    /// Minibatch size.
+    pub batch_size: usize,
+    /// Replay capacity (transitions).
+    pub buffer_size: usize,
+    /// Uniform-random actions and no updates for this many transitions.
+    pub learning_starts: u64,
+    /// Updates happen every this many transitions …
+    pub train_freq: u64,
+    /// … this many at a time (update-to-data ratio = gradient_steps / train_freq).
+    pub gradient_steps: u64,
+    /// Polyak rate τ.
+    pub tau: f64,
+    /// HER relabelling ratio k ('future'); 0 disables HER.
+    pub her_k: usize,
+}
+
+impl Default for OffPolicyConfig {
+    fn default() -> Self {
+        OffPolicyConfig {
+            batch_size: 256,
+            buffer_size: 1_000_000,
+            learning_starts: 1000,
+            train_freq: 1,
+            gradient_steps: 1,
+            tau: 0.005,
+            her_k: 4,
+        }
+    }
+}
+
+/// A whole training configuration.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// `[run]`.
+    pub run: RunConfig,
+    /// `[net]`.
+    pub net: NetConfig,
+    /// `[off_policy]`.
+    pub off_policy: OffPolicyConfig,
+    /// `[sac]`.
+    pub sac: SacConfig,
+    /// `[td3]`.
+    pub td3: Td3Config,
+    /// `[tqc]`.
+    pub tqc: TqcConfig,
+    /// `[ppo]`.
+    pub ppo: PpoConfig,
+}
+
+/// A configuration that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// TOML syntax or an unknown/mistyped key.
+    #[error("{source_name}: {message}")]
+    Parse {
+        /// File or preset name.
+        source_name: String,
+        /// The parser's message (names the key and line).
+        message: String,
+    },
+    /// A value out of range.
+    #[error("config {field}: {message}")]
+    Invalid {
+        /// `table.key`.
+        field: &'static str,
+        /// Why.
+        message: String,
+    },
+}
+
+impl TrainConfig {
+    /// Parses TOML text (`source_name` names it in errors).
+    pub fn from_toml(text: &str, source_name: &str) -> Result<TrainConfig, ConfigError> {
+        let cfg: TrainConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            source_name: source_name.to_string(),
+            message: e.to_string(),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The TOML text of the resolved configuration.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# unserialisable config: {e}\n"))
+    }
+
+    /// Range checks.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |field: &'static str, message: &str| {
+            Err(ConfigError::Invalid {
+                field,
+                message: message.to_string(),
+            })
+        };
+        if self.run.n_envs == 0 {
+            return bad("run.n_envs", "must be at least 1");
+        }
+        if self.run.eval_every == 0 {
+            return bad("run.eval_every", "must be at least 1");
+        }
+        if !(0.0..=1.0).contains(&self.net.gamma) {
+            return bad("net.gamma", "must be in [0, 1]");
+        }
+        if !(self.net.learning_rate > 0.0) {
+            return bad("net.learning_rate", "must be positive");
+        }
+        if self.net.actor_hidden.len() > 4 || self.net.critic_hidden.len() > 4 {
+            return bad("net.actor_hidden", "at most 4 hidden layers");
+        }
+        if self.off_policy.batch_size == 0 {
+            return bad("off_policy.batch_size", "must be at least 1");
+        }
+        if self.off_policy.train_freq == 0 {
+            return bad("off_policy.train_freq", "must be at least 1");
+        }
+        if !(0.0..=1.0).contains(&self.off_policy.tau) {
+            return bad("off_policy.tau", "must be in [0, 1]");
+        }
+        if self.tqc.top_quantiles_to_drop_per_net >= self.tqc.n_quantiles {
+            return bad(
+                "tqc.top_quantiles_to_drop_per_net",
+                "must be below tqc.n_quantiles",
+            );
+        }
+        if self.ppo.n_steps == 0 || self.ppo.batch_size == 0 {
+            return bad("ppo.n_steps", "n_steps and batch_size must be at least 1");
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_keys_are_errors_naming_the_key() {
+        let err = TrainConfig::from_toml("[net]\nlearnig_rate = 1e-3\n", "x.toml")
+            .expect_err("typo");
+        let msg = err.to_string();
+        assert!(msg.contains("x.toml") && msg.contains("learnig_rate"), "{msg}");
+        let err = TrainConfig::from_toml("[nett]\n", "y.toml").expect_err("table");
+        assert!(err.to_string().contains("nett"), "{err}");
+    }
+
+    #[test]
+    fn round_trips_and_defaults_fill_in() {
+        let cfg = TrainConfig::from_toml("[run]\nalgo = \"tqc\"\nsteps = 5\n", "p").expect("ok");
+        assert_eq!(cfg.run.algo, AlgoName::Tqc);
+        assert_eq!(cfg.run.steps, 5);
+        assert_eq!(cfg.net, NetConfig::default());
+        let back = TrainConfig::from_toml(&cfg.to_toml(), "resolved").expect("round trip");
+        assert_eq!(back, cfg);
+    }
+
+    #[test]
+    fn out_of_range_values_are_errors() {
+        let err = TrainConfig::from_toml("[net]\ngamma = 1.5\n", "p").expect_err("gamma");
+        assert!(err.to_string().contains("net.gamma"), "{err}");
+    }
+}
