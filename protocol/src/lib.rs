@@ -1,26 +1,26 @@
 //! What crosses a PIPER process boundary.
 //!
-//! Today: the fixed-size [`transition::Transition`] record and the service
-//! naming scheme. To come (distributed issue): the weights message, stats
-//! records and the iceoryx2 `ZeroCopySend` derivations.
+//! - [`transition::Transition`]: the fixed-size annotated step record.
+//! - [`weights::WeightsHeader`]: the header of the weights broadcast (the
+//!   payload is the flat vector of [`policy`]).
+//! - [`stats`] and [`control`]: progress, heartbeat and shutdown records.
+//! - [`service`]: the service naming scheme `piper/<run>/<service>`.
+//! - With the `ipc` feature, [`ipc`]: the iceoryx2 ports over all of them.
+//!
+//! Every shared-memory record is `#[repr(C)]` plain data with a manual
+//! `ZeroCopySend` impl (from the dependency-free
+//! `iceoryx2-bb-elementary-traits`), so without `ipc` this crate does not
+//! depend on iceoryx2.
 
+pub mod control;
+#[cfg(feature = "ipc")]
+pub mod ipc;
+pub mod policy;
+pub mod record;
+pub mod service;
+pub mod stats;
 pub mod transition;
+pub mod weights;
+mod zero_copy;
 
-/// Prefix of every iceoryx2 service of a run: `piper/<run>/<service>`.
-pub const SERVICE_PREFIX: &str = "piper";
-
-/// The service name of `service` in run `run`, e.g. `piper/exp1/transitions`.
-pub fn service_name(run: &str, service: &str) -> String {
-    format!("{SERVICE_PREFIX}/{run}/{service}")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn service_names_are_namespaced_by_run() {
-        assert_eq!(service_name("a", "weights"), "piper/a/weights");
-        assert_ne!(service_name("a", "weights"), service_name("b", "weights"));
-    }
-}
+pub use service::{SERVICE_PREFIX, service_name};
