@@ -38,6 +38,24 @@ impl AlgoName {
         }
     }
 
+    /// The per-update values an algorithm reports (the metrics columns).
+    pub fn loss_names(self) -> &'static [&'static str] {
+        match self {
+            AlgoName::Sac | AlgoName::Tqc => {
+                &["critic_loss", "actor_loss", "alpha", "alpha_loss", "entropy"]
+            }
+            AlgoName::Td3 => &["critic_loss", "actor_loss"],
+            AlgoName::Ppo => &[
+                "policy_loss",
+                "value_loss",
+                "entropy",
+                "approx_kl",
+                "grad_norm",
+                "std",
+            ],
+        }
+    }
+
     /// Wire code (weights header).
     pub fn code(self) -> u32 {
         match self {

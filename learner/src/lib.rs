@@ -13,6 +13,7 @@
 pub mod algo;
 pub mod batch;
 pub mod config;
+pub mod learner;
 pub mod nets;
 pub mod noise;
 pub mod normalize;

@@ -10,9 +10,12 @@
 //! recomputed by the environment's batched reward function — what
 //! Stable-Baselines3's `HerReplayBuffer` does.
 
-use piper_protocol::transition::{GOAL, Transition};
+use piper_protocol::transition::{GOAL, Transition, bytes};
 use rand::{Rng, RngExt};
 use std::collections::HashMap;
+
+/// First bytes of a saved buffer.
+const MAGIC: &[u8; 8] = b"PIPERRB1";
 
 /// How rewards are recomputed for relabelled goals:
 /// `reward(achieved, desired, out)` over a batch (the env's `compute_reward`).
@@ -117,6 +120,72 @@ impl Replay {
         self.filled = (self.filled + 1).min(self.lengths.len());
     }
 
+    /// Writes the whole buffer (stored and open episodes) to `path`.
+    pub fn save(&self, path: &std::path::Path) -> std::io::Result<()> {
+        let mut b = Vec::with_capacity(64 + (self.slots.len() + 64) * bytes::BYTES);
+        b.extend_from_slice(MAGIC);
+        let m = self.config.max_len;
+        for v in [m, self.lengths.len(), self.head, self.stored, self.filled] {
+            b.extend_from_slice(&(v as u64).to_le_bytes());
+        }
+        for &l in &self.lengths {
+            b.extend_from_slice(&(l as u64).to_le_bytes());
+        }
+        for (e, &l) in self.lengths.iter().enumerate().take(self.filled) {
+            for t in &self.slots[e * m..e * m + l] {
+                bytes::write(t, &mut b);
+            }
+        }
+        let mut open: Vec<_> = self.open.iter().collect();
+        open.sort_by_key(|(k, _)| **k);
+        b.extend_from_slice(&(open.len() as u64).to_le_bytes());
+        for (_, ep) in open {
+            b.extend_from_slice(&(ep.len() as u64).to_le_bytes());
+            for t in ep {
+                bytes::write(t, &mut b);
+            }
+        }
+        std::fs::write(path, b)
+    }
+
+    /// Replaces the contents with what [`Replay::save`] wrote to `path`
+    /// (same `capacity` and `max_len`).
+    pub fn load(&mut self, path: &std::path::Path) -> std::io::Result<()> {
+        let data = std::fs::read(path)?;
+        let mut r = Reader {
+            rest: data
+                .strip_prefix(MAGIC.as_slice())
+                .ok_or_else(|| bad_data(path, "not a PIPER replay file"))?,
+            path,
+        };
+        let (m, episodes) = (r.word()?, r.word()?);
+        if m != self.config.max_len || episodes != self.lengths.len() {
+            return Err(bad_data(path, "written with another capacity or episode length"));
+        }
+        let (head, stored, filled) = (r.word()?, r.word()?, r.word()?);
+        let lengths = (0..episodes).map(|_| r.word()).collect::<Result<Vec<_>, _>>()?;
+        if head >= episodes || filled > episodes || lengths.iter().any(|&l| l > m) {
+            return Err(bad_data(path, "inconsistent header"));
+        }
+        let mut slots = Vec::with_capacity(filled * m);
+        for &l in &lengths[..filled] {
+            slots.extend(r.records(l)?);
+            slots.resize(slots.len() + m - l, Transition::zeroed(0, 0));
+        }
+        let mut open = HashMap::new();
+        for _ in 0..r.word()? {
+            let len = r.word()?;
+            let ep = r.records(len)?;
+            if let Some(f) = ep.first() {
+                open.insert((f.actor, f.env), ep);
+            }
+        }
+        self.slots = slots;
+        self.lengths = lengths;
+        (self.head, self.stored, self.filled, self.open) = (head, stored, filled, open);
+        Ok(())
+    }
+
     /// Samples `n` transitions uniformly (over stored transitions), relabelling
     /// goals with HER 'future'. Empty if nothing is stored.
     pub fn sample(&self, n: usize, rng: &mut impl Rng, out: &mut Batch) {
@@ -162,6 +231,44 @@ impl Replay {
     }
 }
 
+fn bad_data(path: &std::path::Path, what: &str) -> std::io::Error {
+    std::io::Error::new(
+        std::io::ErrorKind::InvalidData,
+        format!("{}: {what}", path.display()),
+    )
+}
+
+/// Reads the little-endian words and records of a saved buffer.
+struct Reader<'a> {
+    rest: &'a [u8],
+    path: &'a std::path::Path,
+}
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> std::io::Result<&[u8]> {
+        let (h, t) = self
+            .rest
+            .split_at_checked(n)
+            .ok_or_else(|| bad_data(self.path, "truncated"))?;
+        self.rest = t;
+        Ok(h)
+    }
+
+    fn word(&mut self) -> std::io::Result<usize> {
+        let mut a = [0u8; 8];
+        a.copy_from_slice(self.take(8)?);
+        Ok(u64::from_le_bytes(a) as usize)
+    }
+
+    fn records(&mut self, n: usize) -> std::io::Result<Vec<Transition>> {
+        let path = self.path;
+        let h = self.take(n.saturating_mul(bytes::BYTES))?;
+        h.chunks_exact(bytes::BYTES)
+            .map(|c| bytes::read(c).ok_or_else(|| bad_data(path, "truncated record")))
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -190,6 +297,47 @@ mod tests {
                 tr
             })
             .collect()
+    }
+
+    #[test]
+    fn save_and_load_restore_the_exact_buffer() {
+        let cfg = ReplayConfig {
+            capacity: 150,
+            max_len: 50,
+            her_k: 4,
+        };
+        let mut r = Replay::new(cfg, Box::new(sparse));
+        // 4 episodes into 3 slots (wraps), plus half an open episode.
+        for ep in 0..4 {
+            for t in episode(2, ep, 50) {
+                r.push(t);
+            }
+        }
+        for t in episode(3, 9, 50).into_iter().take(20) {
+            r.push(t);
+        }
+        let dir = std::env::temp_dir().join(format!("piper-replay-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("tmp");
+        let path = dir.join("replay.bin");
+        r.save(&path).expect("save");
+        let mut back = Replay::new(cfg, Box::new(sparse));
+        back.load(&path).expect("load");
+        assert_eq!(back.len(), r.len());
+        let (mut b1, mut b2) = (Batch::default(), Batch::default());
+        r.sample(500, &mut rand_pcg::Pcg64::seed_from_u64(5), &mut b1);
+        back.sample(500, &mut rand_pcg::Pcg64::seed_from_u64(5), &mut b2);
+        assert_eq!(b1.transitions, b2.transitions);
+        // The open episode survives: finishing it commits 50 steps.
+        for t in episode(3, 9, 50).into_iter().skip(20) {
+            back.push(t);
+        }
+        assert_eq!(back.lengths.iter().filter(|&&l| l == 50).count(), 3);
+        assert_eq!(back.head, 2);
+        // Corrupt files are errors naming the file.
+        std::fs::write(&path, b"nonsense").expect("write");
+        let err = back.load(&path).expect_err("bad magic");
+        assert!(err.to_string().contains("replay.bin"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

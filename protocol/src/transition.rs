@@ -233,6 +233,161 @@ impl Transition {
     }
 }
 
+/// Little-endian field-by-field encoding of a [`Transition`] (checkpoints of
+/// the replay buffer): [`BYTES`] bytes, no padding, independent of the
+/// in-memory layout.
+pub mod bytes {
+    use super::{Contact, Transition};
+
+    /// Encoded size of one record.
+    pub const BYTES: usize = 6 * 4 + 8 + 4 + 4 + 4 + 4 * (292);
+
+    struct W<'a>(&'a mut Vec<u8>);
+    impl W<'_> {
+        fn u32(&mut self, v: u32) {
+            self.0.extend_from_slice(&v.to_le_bytes());
+        }
+        fn f32s(&mut self, v: &[f32]) {
+            for x in v {
+                self.0.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+    }
+
+    struct R<'a>(&'a [u8]);
+    impl R<'_> {
+        fn take<const N: usize>(&mut self) -> [u8; N] {
+            let mut out = [0u8; N];
+            let (head, tail) = self.0.split_at(N);
+            out.copy_from_slice(head);
+            self.0 = tail;
+            out
+        }
+        fn u32(&mut self) -> u32 {
+            u32::from_le_bytes(self.take::<4>())
+        }
+        fn f32s(&mut self, out: &mut [f32]) {
+            for x in out {
+                *x = f32::from_le_bytes(self.take::<4>());
+            }
+        }
+    }
+
+    /// Appends the encoding of `t` to `out`.
+    pub fn write(t: &Transition, out: &mut Vec<u8>) {
+        let mut w = W(out);
+        for v in [
+            t.layout_version,
+            t.obs_dim,
+            t.action_dim,
+            t.policy_version,
+            t.actor,
+            t.env,
+        ] {
+            w.u32(v);
+        }
+        w.0.extend_from_slice(&t.episode.to_le_bytes());
+        w.u32(t.step);
+        w.0.extend_from_slice(&[t.truncated, t.terminated, t.is_success, t._pad]);
+        w.f32s(&[t.reward]);
+        for a in [
+            &t.obs[..],
+            &t.next_obs,
+            &t.achieved_goal,
+            &t.next_achieved_goal,
+            &t.desired_goal,
+            &t.action,
+            &t.q,
+            &t.qd,
+            &t.mass,
+            &t.bias,
+            &t.gravity,
+            &t.a,
+            &t.c,
+            &t.qdd_obs,
+        ] {
+            w.f32s(a);
+        }
+        let c = &t.contact;
+        w.f32s(&[c.object_table_normal]);
+        w.f32s(&c.robot_object_impulse);
+        w.f32s(&c.finger_grip_normal);
+        w.f32s(&[c.object_mass, c.friction]);
+    }
+
+    /// Decodes one record from the first [`BYTES`] of `b` (`None` if short).
+    pub fn read(b: &[u8]) -> Option<Transition> {
+        if b.len() < BYTES {
+            return None;
+        }
+        let mut r = R(&b[..BYTES]);
+        let mut t = Transition::zeroed(0, 0);
+        t.layout_version = r.u32();
+        t.obs_dim = r.u32();
+        t.action_dim = r.u32();
+        t.policy_version = r.u32();
+        t.actor = r.u32();
+        t.env = r.u32();
+        t.episode = u64::from_le_bytes(r.take::<8>());
+        t.step = r.u32();
+        let [tr, te, su, pad] = r.take::<4>();
+        (t.truncated, t.terminated, t.is_success, t._pad) = (tr, te, su, pad);
+        let mut reward = [0.0];
+        r.f32s(&mut reward);
+        t.reward = reward[0];
+        r.f32s(&mut t.obs);
+        r.f32s(&mut t.next_obs);
+        r.f32s(&mut t.achieved_goal);
+        r.f32s(&mut t.next_achieved_goal);
+        r.f32s(&mut t.desired_goal);
+        r.f32s(&mut t.action);
+        r.f32s(&mut t.q);
+        r.f32s(&mut t.qd);
+        r.f32s(&mut t.mass);
+        r.f32s(&mut t.bias);
+        r.f32s(&mut t.gravity);
+        r.f32s(&mut t.a);
+        r.f32s(&mut t.c);
+        r.f32s(&mut t.qdd_obs);
+        let mut c = [0.0f32; 8];
+        r.f32s(&mut c);
+        t.contact = Contact {
+            object_table_normal: c[0],
+            robot_object_impulse: [c[1], c[2], c[3]],
+            finger_grip_normal: [c[4], c[5]],
+            object_mass: c[6],
+            friction: c[7],
+        };
+        Some(t)
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        #[test]
+        fn encoding_round_trips_every_field() {
+            let mut t = Transition::zeroed(25, 4);
+            t.episode = 0x0102_0304_0506_0708;
+            t.truncated = 1;
+            t.is_success = 1;
+            t.reward = -1.0;
+            for (i, v) in t.obs.iter_mut().enumerate() {
+                *v = i as f32 * 0.5;
+            }
+            t.mass[80] = 3.25;
+            t.qdd_obs[8] = -7.0;
+            t.contact.friction = 0.5;
+            t.contact.robot_object_impulse[2] = 1e-3;
+            let mut b = Vec::new();
+            write(&t, &mut b);
+            assert_eq!(b.len(), BYTES);
+            assert_eq!(read(&b), Some(t));
+            assert_eq!(read(&b[1..]), None);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

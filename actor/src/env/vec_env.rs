@@ -70,9 +70,48 @@ impl VecEnv {
             .collect()
     }
 
+    /// Episode counter of each environment.
+    pub fn episodes(&self) -> &[u64] {
+        &self.episodes
+    }
+
+    /// Resets environment i to episode `episodes[i]` of `base_seed` (resume
+    /// a run at an episode boundary).
+    pub fn reset_to(
+        &mut self,
+        base_seed: u64,
+        episodes: &[u64],
+    ) -> Result<Vec<Observation>, EnvError> {
+        if episodes.len() != self.envs.len() {
+            return Err(EnvError::Input(format!(
+                "expected {} episode counters, got {}",
+                self.envs.len(),
+                episodes.len()
+            )));
+        }
+        self.base_seed = base_seed;
+        self.episodes.copy_from_slice(episodes);
+        (0..self.envs.len())
+            .map(|i| {
+                let seed = episode_seed(base_seed, i, episodes[i]);
+                self.envs[i].reset(seed, &ResetOverrides::default())
+            })
+            .collect()
+    }
+
     /// Steps environment i with `actions[i]`; an environment whose episode
     /// ends is reset to its next episode.
     pub fn step(&mut self, actions: &[Vec<f64>]) -> Result<Vec<VecStep>, EnvError> {
+        self.step_each(actions, |_, _, _| {})
+    }
+
+    /// As [`VecEnv::step`], calling `seen(i, outcome, env)` after each step
+    /// and before any reset (while the env still holds the step's annotation).
+    pub fn step_each(
+        &mut self,
+        actions: &[Vec<f64>],
+        mut seen: impl FnMut(usize, &StepOutcome, &FetchEnv),
+    ) -> Result<Vec<VecStep>, EnvError> {
         if actions.len() != self.envs.len() {
             return Err(EnvError::Input(format!(
                 "expected {} actions, got {}",
@@ -83,6 +122,7 @@ impl VecEnv {
         let mut out = Vec::with_capacity(actions.len());
         for (i, (env, action)) in self.envs.iter_mut().zip(actions).enumerate() {
             let outcome = env.step(action)?;
+            seen(i, &outcome, env);
             let reset_obs = if outcome.truncated || outcome.terminated {
                 self.episodes[i] += 1;
                 let seed = episode_seed(self.base_seed, i, self.episodes[i]);

@@ -1,0 +1,231 @@
+//! An actor: K environments stepped with the latest policy, every step
+//! published as an annotated [`Transition`]. The same code runs in the
+//! in-process trainer (a thread) and in an actor process (iceoryx2).
+//!
+//! Until it has weights the actor acts uniformly at random (the off-policy
+//! warm-up of `learning_starts` steps); afterwards it samples the policy's
+//! exploration distribution ([`piper_protocol::policy::Policy::explore`]).
+
+use crate::env::fetch::{EnvConfig, EnvError, Observation};
+use crate::env::vec_env::VecEnv;
+use crate::record::{Origin, record};
+use piper_protocol::policy::{Policy, PolicyError, PolicySpec, box_muller, policy_input};
+use piper_protocol::transition::Transition;
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+
+/// How an actor is set up.
+#[derive(Clone, Debug)]
+pub struct WorkerConfig {
+    /// Actor id within the run (goes into every record).
+    pub actor: u32,
+    /// Environments hosted.
+    pub n_envs: usize,
+    /// The environment.
+    pub env: EnvConfig,
+    /// Run seed (episodes and exploration noise derive from it and `actor`).
+    pub seed: u64,
+    /// σ of the Gaussian exploration noise of deterministic policies.
+    pub action_noise: f32,
+}
+
+/// What an actor has done.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct WorkerStats {
+    /// Environment steps.
+    pub steps: u64,
+    /// Episodes finished.
+    pub episodes: u64,
+    /// Of which successful at their last step.
+    pub successes: u64,
+}
+
+/// The resumable part of an actor (at an episode boundary).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorkerState {
+    /// Episode counter per environment.
+    pub episodes: Vec<u64>,
+    /// Exploration generator.
+    pub rng: Pcg64,
+    /// Counters.
+    pub stats: WorkerStats,
+}
+
+/// An actor.
+pub struct ActorWorker {
+    cfg: WorkerConfig,
+    envs: VecEnv,
+    obs: Vec<Observation>,
+    steps_in_episode: Vec<u32>,
+    policy: Option<Policy>,
+    version: u32,
+    rng: Pcg64,
+    stats: WorkerStats,
+    input: Vec<f32>,
+    obs32: Vec<f32>,
+    eps: Vec<f32>,
+    action32: Vec<f32>,
+    actions: Vec<Vec<f64>>,
+}
+
+/// The episode base seed of actor `actor` in a run seeded `seed`.
+pub fn actor_seed(seed: u64, actor: u32) -> u64 {
+    seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ (u64::from(actor) << 32 | 0xac70)
+}
+
+impl ActorWorker {
+    /// An actor with its environments reset to their first episodes.
+    pub fn new(cfg: WorkerConfig) -> Result<ActorWorker, EnvError> {
+        let mut envs = VecEnv::new(&cfg.env, cfg.n_envs)?;
+        let obs = envs.reset(actor_seed(cfg.seed, cfg.actor))?;
+        let a = envs.envs().first().map_or(0, |e| e.action_dim());
+        Ok(ActorWorker {
+            steps_in_episode: vec![0; cfg.n_envs],
+            rng: Pcg64::seed_from_u64(actor_seed(cfg.seed, cfg.actor) ^ 0x0e4e_0153),
+            envs,
+            obs,
+            policy: None,
+            version: 0,
+            stats: WorkerStats::default(),
+            input: Vec::new(),
+            obs32: Vec::new(),
+            eps: vec![0.0; a],
+            action32: vec![0.0; a],
+            actions: vec![vec![0.0; a]; cfg.n_envs],
+            cfg,
+        })
+    }
+
+    /// Installs policy weights of `version` (checked against `spec`).
+    pub fn set_policy(
+        &mut self,
+        spec: &PolicySpec,
+        version: u32,
+        flat: &[f32],
+    ) -> Result<(), PolicyError> {
+        match &mut self.policy {
+            Some(p) if p.spec() == spec => p.set_flat(flat)?,
+            _ => self.policy = Some(Policy::new(spec.clone(), flat.to_vec())?),
+        }
+        self.version = version;
+        Ok(())
+    }
+
+    /// The policy version in use (0 = none yet).
+    pub fn policy_version(&self) -> u32 {
+        self.version
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> &WorkerStats {
+        &self.stats
+    }
+
+    /// Whether every environment is at the start of an episode.
+    pub fn at_episode_boundary(&self) -> bool {
+        self.steps_in_episode.iter().all(|&s| s == 0)
+    }
+
+    /// The resumable state (meaningful at an episode boundary).
+    pub fn state(&self) -> WorkerState {
+        WorkerState {
+            episodes: self.envs.episodes().to_vec(),
+            rng: self.rng.clone(),
+            stats: self.stats.clone(),
+        }
+    }
+
+    /// Continues from `state`: every environment starts its saved episode.
+    pub fn restore(&mut self, state: &WorkerState) -> Result<(), EnvError> {
+        self.obs = self
+            .envs
+            .reset_to(actor_seed(self.cfg.seed, self.cfg.actor), &state.episodes)?;
+        self.steps_in_episode.fill(0);
+        self.rng = state.rng.clone();
+        self.stats = state.stats.clone();
+        Ok(())
+    }
+
+    fn choose_actions(&mut self) -> Result<(), PolicyError> {
+        for (i, o) in self.obs.iter().enumerate() {
+            match &mut self.policy {
+                None => {
+                    for a in &mut self.actions[i] {
+                        *a = self.rng.random_range(-1.0..1.0);
+                    }
+                }
+                Some(p) => {
+                    self.obs32.clear();
+                    self.obs32.extend(o.observation.iter().map(|&v| v as f32));
+                    let goal = o.desired_goal.map(|v| v as f32);
+                    policy_input(&self.obs32, &goal, &mut self.input);
+                    for pair in self.eps.chunks_mut(2) {
+                        let (a, b) = box_muller(1.0 - self.rng.random::<f64>(), self.rng.random());
+                        pair[0] = a as f32;
+                        if let Some(x) = pair.get_mut(1) {
+                            *x = b as f32;
+                        }
+                    }
+                    p.explore(&self.input, &self.eps, self.cfg.action_noise, &mut self.action32)?;
+                    for (a, &v) in self.actions[i].iter_mut().zip(&self.action32) {
+                        *a = f64::from(v);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps every environment once and appends their records to `out`.
+    pub fn step(&mut self, out: &mut Vec<Transition>) -> Result<(), WorkerError> {
+        self.choose_actions()?;
+        let (actor, version) = (self.cfg.actor, self.version);
+        let episodes = self.envs.episodes().to_vec();
+        let obs = &self.obs;
+        let actions = &self.actions;
+        let steps = &self.steps_in_episode;
+        let results = self.envs.step_each(actions, |i, outcome, env| {
+            out.push(record(
+                &obs[i],
+                &actions[i],
+                outcome,
+                env.annotation(),
+                Origin {
+                    actor,
+                    env: i as u32,
+                    episode: episodes[i],
+                    step: steps[i],
+                    policy_version: version,
+                },
+            ));
+        })?;
+        for (i, r) in results.into_iter().enumerate() {
+            self.stats.steps += 1;
+            match r.reset_obs {
+                Some(first) => {
+                    self.stats.episodes += 1;
+                    self.stats.successes += u64::from(r.outcome.is_success);
+                    self.steps_in_episode[i] = 0;
+                    self.obs[i] = first;
+                }
+                None => {
+                    self.steps_in_episode[i] += 1;
+                    self.obs[i] = r.outcome.obs;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why an actor step failed.
+#[derive(Debug, thiserror::Error)]
+pub enum WorkerError {
+    /// The environment rejected the step.
+    #[error("environment: {0}")]
+    Env(#[from] EnvError),
+    /// The policy could not be evaluated.
+    #[error("policy: {0}")]
+    Policy(#[from] PolicyError),
+}

@@ -1,0 +1,155 @@
+//! The run directory's `metrics.csv` (a row per evaluation) and
+//! `summary.json`.
+
+use anyhow::{Context, Result};
+use piper_actor::eval::EvalResult;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// First columns of every row.
+pub const BASE_COLUMNS: [&str; 7] = [
+    "env_steps",
+    "updates",
+    "wall_s",
+    "success_rate",
+    "final_distance_mm",
+    "mean_return",
+    "replay_size",
+];
+
+/// Mean of named values between two evaluations.
+#[derive(Clone, Debug, Default)]
+pub struct Means {
+    sums: Vec<(&'static str, f64, u64)>,
+}
+
+impl Means {
+    /// Adds one observation of each `(name, value)`.
+    pub fn add(&mut self, values: &[(&'static str, f32)]) {
+        for &(name, v) in values {
+            match self.sums.iter_mut().find(|(n, _, _)| *n == name) {
+                Some((_, s, c)) => {
+                    *s += f64::from(v);
+                    *c += 1;
+                }
+                None => self.sums.push((name, f64::from(v), 1)),
+            }
+        }
+    }
+
+    /// The mean of `name` (None if never seen since the last reset).
+    pub fn mean(&self, name: &str) -> Option<f64> {
+        self.sums
+            .iter()
+            .find(|(n, _, c)| *n == name && *c > 0)
+            .map(|(_, s, c)| s / *c as f64)
+    }
+
+    /// Forgets everything.
+    pub fn clear(&mut self) {
+        self.sums.clear();
+    }
+}
+
+/// One evaluation row.
+#[derive(Clone, Debug)]
+pub struct Row {
+    /// Transitions collected.
+    pub env_steps: u64,
+    /// Gradient updates.
+    pub updates: u64,
+    /// Seconds since the run started (this process).
+    pub wall_s: f64,
+    /// The evaluation.
+    pub eval: EvalResult,
+    /// Replay size.
+    pub replay_size: usize,
+}
+
+/// Appends rows to `metrics.csv` with a fixed header.
+pub struct MetricsCsv {
+    file: std::fs::File,
+    extra: Vec<&'static str>,
+    path: PathBuf,
+}
+
+impl MetricsCsv {
+    /// Opens (appending on resume) `dir/metrics.csv`; `extra` are the loss columns.
+    pub fn open(dir: &Path, extra: Vec<&'static str>, append: bool) -> Result<MetricsCsv> {
+        let path = dir.join("metrics.csv");
+        let exists = path.exists();
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(append)
+            .write(true)
+            .truncate(!append)
+            .open(&path)
+            .with_context(|| format!("open {}", path.display()))?;
+        if !(append && exists) {
+            let mut header: Vec<&str> = BASE_COLUMNS.to_vec();
+            header.extend(&extra);
+            writeln!(file, "{}", header.join(",")).with_context(|| format!("write {}", path.display()))?;
+        }
+        Ok(MetricsCsv { file, extra, path })
+    }
+
+    /// Writes one row; losses missing from `means` are left empty.
+    pub fn write(&mut self, row: &Row, means: &Means) -> Result<()> {
+        let mut cells = vec![
+            row.env_steps.to_string(),
+            row.updates.to_string(),
+            format!("{:.3}", row.wall_s),
+            format!("{:.4}", row.eval.success_rate),
+            format!("{:.2}", row.eval.final_distance_mm),
+            format!("{:.4}", row.eval.mean_return),
+            row.replay_size.to_string(),
+        ];
+        for name in &self.extra {
+            cells.push(means.mean(name).map(|v| format!("{v:.6e}")).unwrap_or_default());
+        }
+        writeln!(self.file, "{}", cells.join(","))
+            .and_then(|()| self.file.flush())
+            .with_context(|| format!("write {}", self.path.display()))
+    }
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Env steps at the first evaluation with success ≥ 95 %.
+    pub steps_to_95: Option<u64>,
+    /// Success of the last evaluation.
+    pub final_success: f64,
+    /// Final distance of the last evaluation (mm).
+    pub final_distance_mm: f64,
+    /// Wall time of the run (s, summed over resumed segments).
+    pub wall_s: f64,
+    /// Transitions collected.
+    pub env_steps: u64,
+    /// Gradient updates.
+    pub updates: u64,
+    /// Rejected transitions (NaN or wrong layout).
+    pub rejected: u64,
+    /// Best success seen.
+    pub best_success: f64,
+}
+
+impl Summary {
+    /// Folds in one evaluation.
+    pub fn observe(&mut self, env_steps: u64, eval: &EvalResult) {
+        if self.steps_to_95.is_none() && eval.success_rate >= 0.95 {
+            self.steps_to_95 = Some(env_steps);
+        }
+        self.final_success = eval.success_rate;
+        self.final_distance_mm = eval.final_distance_mm;
+        self.best_success = self.best_success.max(eval.success_rate);
+    }
+
+    /// Writes `dir/summary.json`.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let path = dir.join("summary.json");
+        let text = serde_json::to_string_pretty(self)?;
+        std::fs::write(&path, text + "\n").with_context(|| format!("write {}", path.display()))
+    }
+}

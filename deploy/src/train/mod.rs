@@ -1,0 +1,112 @@
+//! `piper train`: resolve the configuration, prepare the run directory, and
+//! train (in-process today; the distributed launcher comes with the
+//! distributed issue).
+
+pub mod inproc;
+pub mod metrics;
+pub mod preset;
+
+use anyhow::{Context, Result, bail};
+use clap::Parser;
+use piper_learner::config::{AlgoName, TrainConfig};
+use std::path::PathBuf;
+
+/// Arguments of `piper train`.
+#[derive(Parser, Debug, Clone)]
+pub struct Args {
+    /// Task (Gymnasium id): FetchReach-v4, FetchReachDense-v4, FetchPush-v4,
+    /// FetchSlide-v4, FetchPickAndPlace-v4 (and their Dense variants).
+    #[arg(long, default_value = "FetchReach-v4")]
+    pub task: String,
+    /// Algorithm: sac, td3, tqc, ppo.
+    #[arg(long, default_value = "sac")]
+    pub algo: AlgoName,
+    /// Seed of networks, noise and episodes.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// `zoo` (rl-baselines3-zoo values), `reduced` (fits a 2-core machine)
+    /// or a TOML file laid over the zoo preset.
+    #[arg(long, default_value = "zoo")]
+    pub preset: String,
+    /// Environment steps (overrides the preset).
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Environments (overrides the preset).
+    #[arg(long)]
+    pub n_envs: Option<usize>,
+    /// Evaluation episodes (overrides the preset).
+    #[arg(long)]
+    pub eval_episodes: Option<usize>,
+    /// Evaluate every N env steps (overrides the preset).
+    #[arg(long)]
+    pub eval_every: Option<u64>,
+    /// Run directory (default `runs/<task>-<algo>-<seed>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Continue the run in `--out` from its last checkpoint.
+    #[arg(long)]
+    pub resume: bool,
+    /// Train in one process (actor thread + learner).
+    #[arg(long)]
+    pub inproc: bool,
+}
+
+/// The resolved configuration of `args`.
+pub fn resolve(args: &Args) -> Result<TrainConfig> {
+    let mut cfg = preset::resolve(&args.task, args.algo, &args.preset)?;
+    cfg.run.seed = args.seed;
+    if let Some(s) = args.steps {
+        cfg.run.steps = s;
+    }
+    if let Some(n) = args.n_envs {
+        cfg.run.n_envs = n;
+    }
+    if let Some(n) = args.eval_episodes {
+        cfg.run.eval_episodes = n;
+    }
+    if let Some(n) = args.eval_every {
+        cfg.run.eval_every = n;
+    }
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// Runs `piper train`.
+pub fn run(args: &Args) -> Result<()> {
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from(format!("runs/{}-{}-{}", args.task, args.algo, args.seed))
+    });
+    let cfg = if args.resume {
+        let path = out.join("config.toml");
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("--resume: read {}", path.display()))?;
+        let mut cfg = TrainConfig::from_toml(&text, &path.display().to_string())?;
+        if let Some(s) = args.steps {
+            cfg.run.steps = s;
+        }
+        cfg
+    } else {
+        resolve(args)?
+    };
+    if !args.resume && out.join("checkpoint").exists() {
+        bail!(
+            "{} already holds a run; pass --resume to continue it or choose another --out",
+            out.display()
+        );
+    }
+    std::fs::create_dir_all(&out).with_context(|| format!("create {}", out.display()))?;
+    let path = out.join("config.toml");
+    std::fs::write(&path, cfg.to_toml()).with_context(|| format!("write {}", path.display()))?;
+    tracing::info!(
+        task = %cfg.run.task,
+        algo = %cfg.run.algo,
+        seed = cfg.run.seed,
+        steps = cfg.run.steps,
+        out = %out.display(),
+        "train (in-process)"
+    );
+    let mut run = inproc::InProcess::new(cfg, &out, args.resume)?;
+    let summary = run.run(None)?;
+    println!("{}", serde_json::to_string(&summary)?);
+    Ok(())
+}

@@ -1,0 +1,399 @@
+//! The learner's state machine, independent of how transitions arrive (an
+//! in-process channel or iceoryx2): ingest validated records, run the
+//! updates that are due, export the policy, checkpoint everything.
+//!
+//! Off-policy schedule: after `learning_starts` transitions, updates are due
+//! at `gradient_steps / train_freq` per transition (SB3's `train_freq = 1,
+//! gradient_steps = 1` is one update per transition, whatever the number of
+//! environments). PPO: a rollout is `n_steps × n_envs` transitions of the
+//! current policy version; transitions of older versions are dropped and
+//! counted.
+
+use crate::algo::ppo::Ppo;
+use crate::algo::sac::Sac;
+use crate::algo::td3::Td3;
+use crate::algo::tqc::Tqc;
+use crate::algo::{ActorPenalty, CheckpointError, Common, Losses, OffPolicy};
+use crate::batch::{InputNorm, tensor_batch};
+use crate::config::{AlgoName, TrainConfig};
+use crate::nets::params::flat_params;
+use crate::noise::LearnerRng;
+use crate::normalize::RunningNorm;
+use crate::replay::{Batch, Replay, ReplayConfig, RewardFn};
+use burn::prelude::*;
+use piper_protocol::policy::{PolicyKind, PolicySpec, policy_input};
+use piper_protocol::transition::{GOAL, Transition, TransitionError};
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The environment's sizes the learner needs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EnvDims {
+    /// Observation width (without the goal).
+    pub obs_dim: usize,
+    /// Action width.
+    pub action_dim: usize,
+    /// Episode length.
+    pub max_episode_steps: usize,
+}
+
+/// Counters of a run (saved with checkpoints).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Counters {
+    /// Transitions accepted.
+    pub transitions: u64,
+    /// Gradient updates done (PPO: minibatch steps).
+    pub updates: u64,
+    /// Policy versions published.
+    pub policy_version: u32,
+    /// Rejected records: NaN/∞ values.
+    pub rejected_nonfinite: u64,
+    /// Rejected records: wrong dimensions or layout.
+    pub rejected_layout: u64,
+    /// PPO: transitions of an older policy version, dropped.
+    pub stale_dropped: u64,
+    /// PPO rollouts trained.
+    pub rollouts: u64,
+}
+
+enum Algo {
+    Off(Box<dyn OffPolicy>),
+    Ppo(Box<Ppo>),
+}
+
+/// The learner.
+pub struct Learner {
+    cfg: TrainConfig,
+    dims: EnvDims,
+    algo: Algo,
+    replay: Replay,
+    rollout: Vec<Transition>,
+    norm: RunningNorm,
+    rng: LearnerRng,
+    counters: Counters,
+    penalty: Option<Box<dyn ActorPenalty>>,
+    sample: Batch,
+    raw: Vec<f32>,
+    device: Device,
+}
+
+#[derive(Serialize, Deserialize)]
+struct State {
+    counters: Counters,
+    norm: RunningNorm,
+    rng: LearnerRng,
+}
+
+impl Learner {
+    /// A fresh learner for `cfg` on an environment of `dims`; `reward`
+    /// recomputes rewards of relabelled goals (the env's `compute_reward`).
+    /// burn's generator is seeded with `cfg.run.seed` for the initial weights.
+    pub fn new(cfg: &TrainConfig, dims: EnvDims, reward: Box<RewardFn>) -> Learner {
+        let device = Device::flex();
+        device.seed(cfg.run.seed);
+        let input_dim = dims.obs_dim + GOAL;
+        let common = Common {
+            gamma: cfg.net.gamma,
+            tau: cfg.off_policy.tau,
+            lr: cfg.net.learning_rate,
+            input_dim,
+            action_dim: dims.action_dim,
+            actor_hidden: cfg.net.actor_hidden.clone(),
+            critic_hidden: cfg.net.critic_hidden.clone(),
+            obs_clip: cfg.net.obs_clip,
+        };
+        let algo = match cfg.run.algo {
+            AlgoName::Sac => Algo::Off(Box::new(Sac::new(common, &cfg.sac, &device))),
+            AlgoName::Td3 => Algo::Off(Box::new(Td3::new(common, &cfg.td3, &device))),
+            AlgoName::Tqc => Algo::Off(Box::new(Tqc::new(common, &cfg.tqc, &device))),
+            AlgoName::Ppo => Algo::Ppo(Box::new(Ppo::new(common, &cfg.ppo, &device))),
+        };
+        let her_k = if cfg.run.algo == AlgoName::Ppo {
+            0
+        } else {
+            cfg.off_policy.her_k
+        };
+        let replay_capacity = if cfg.run.algo == AlgoName::Ppo {
+            dims.max_episode_steps
+        } else {
+            cfg.off_policy.buffer_size
+        };
+        Learner {
+            replay: Replay::new(
+                ReplayConfig {
+                    capacity: replay_capacity,
+                    max_len: dims.max_episode_steps,
+                    her_k,
+                },
+                reward,
+            ),
+            rollout: Vec::new(),
+            norm: RunningNorm::new(input_dim, f64::from(cfg.net.obs_clip)),
+            rng: LearnerRng::seed_from_u64(cfg.run.seed ^ 0x5eed_1ea2_0000_0001),
+            counters: Counters::default(),
+            penalty: None,
+            sample: Batch::default(),
+            raw: Vec::with_capacity(input_dim),
+            cfg: cfg.clone(),
+            dims,
+            algo,
+            device,
+        }
+    }
+
+    /// Adds PIPER's physics penalty to every actor loss (`None`: baseline).
+    pub fn set_penalty(&mut self, penalty: Option<Box<dyn ActorPenalty>>) {
+        self.penalty = penalty;
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrainConfig {
+        &self.cfg
+    }
+
+    /// The counters.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// Transitions in the replay buffer.
+    pub fn replay_len(&self) -> usize {
+        self.replay.len()
+    }
+
+    /// Bytes of replay storage at full capacity.
+    pub fn replay_capacity_bytes(&self) -> usize {
+        self.replay.capacity_bytes()
+    }
+
+    /// Whether the algorithm is on-policy (PPO).
+    pub fn on_policy(&self) -> bool {
+        matches!(self.algo, Algo::Ppo(_))
+    }
+
+    /// Validates and stores one transition. A rejected record is counted and
+    /// never reaches the replay buffer or the normaliser.
+    pub fn ingest(&mut self, t: &Transition) -> Result<(), TransitionError> {
+        if let Err(e) = t.validate(self.dims.obs_dim, self.dims.action_dim) {
+            match e {
+                TransitionError::NonFinite { .. } => self.counters.rejected_nonfinite += 1,
+                _ => self.counters.rejected_layout += 1,
+            }
+            return Err(e);
+        }
+        if self.cfg.net.normalize {
+            policy_input(&t.obs[..self.dims.obs_dim], &t.desired_goal, &mut self.raw);
+            self.norm.update(&self.raw);
+        }
+        self.counters.transitions += 1;
+        match self.algo {
+            Algo::Off(_) => self.replay.push(*t),
+            Algo::Ppo(_) => {
+                if t.policy_version == self.counters.policy_version {
+                    self.rollout.push(*t);
+                } else {
+                    self.counters.stale_dropped += 1;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether actors should still act uniformly at random (off-policy warm-up).
+    pub fn warming_up(&self) -> bool {
+        !self.on_policy() && self.counters.transitions < self.cfg.off_policy.learning_starts
+    }
+
+    /// Updates due now (off-policy), or 1 if a PPO rollout is complete.
+    pub fn updates_due(&self) -> u64 {
+        match self.algo {
+            Algo::Off(_) => {
+                let o = &self.cfg.off_policy;
+                if self.counters.transitions < o.learning_starts || self.replay.is_empty() {
+                    return 0;
+                }
+                let after = self.counters.transitions - o.learning_starts;
+                // Updates owed since learning started (the first due at the start itself).
+                let owed = (after / o.train_freq + 1) * o.gradient_steps;
+                owed.saturating_sub(self.counters.updates)
+            }
+            Algo::Ppo(_) => {
+                let need = self.cfg.ppo.n_steps * self.cfg.run.n_envs;
+                u64::from(self.rollout.len() >= need)
+            }
+        }
+    }
+
+    /// Runs at most `max` of the due updates; returns the last update's
+    /// losses (PPO: the rollout's means) or `None` if none ran.
+    pub fn train(&mut self, max: u64) -> Option<Losses> {
+        let due = self.updates_due().min(max);
+        let mut last = None;
+        let norm = self.input_norm();
+        match &mut self.algo {
+            Algo::Off(algo) => {
+                for _ in 0..due {
+                    self.replay
+                        .sample(self.cfg.off_policy.batch_size, &mut self.rng, &mut self.sample);
+                    let batch = tensor_batch(
+                        &self.sample.transitions,
+                        &norm,
+                        self.dims.obs_dim,
+                        self.dims.action_dim,
+                        &self.device,
+                    );
+                    last = Some(algo.update(&batch, &mut self.rng, self.penalty.as_deref()));
+                    self.counters.updates += 1;
+                }
+            }
+            Algo::Ppo(ppo) => {
+                if due > 0 {
+                    let mut roll = std::mem::take(&mut self.rollout);
+                    roll.sort_by_key(|t| (t.actor, t.env, t.episode, t.step));
+                    let mut segments = Vec::new();
+                    let mut start = 0;
+                    for i in 1..=roll.len() {
+                        if i == roll.len() || (roll[i].actor, roll[i].env) != (roll[i - 1].actor, roll[i - 1].env) {
+                            segments.push(start..i);
+                            start = i;
+                        }
+                    }
+                    let ends: Vec<bool> = roll
+                        .iter()
+                        .map(|t| t.truncated != 0 || t.terminated != 0)
+                        .collect();
+                    let batch = tensor_batch(
+                        &roll,
+                        &norm,
+                        self.dims.obs_dim,
+                        self.dims.action_dim,
+                        &self.device,
+                    );
+                    let losses = ppo.train(batch, &segments, &ends, &mut self.rng, self.penalty.as_deref());
+                    let mb = self.cfg.ppo.batch_size.max(1);
+                    self.counters.updates +=
+                        (self.cfg.ppo.n_epochs * roll.len().div_ceil(mb)) as u64;
+                    self.counters.rollouts += 1;
+                    // The next rollout must come from the new policy.
+                    self.counters.policy_version += 1;
+                    last = Some(losses);
+                }
+            }
+        }
+        last
+    }
+
+    /// The normaliser as the networks see it.
+    pub fn input_norm(&self) -> InputNorm {
+        if self.cfg.net.normalize {
+            let (mean, scale) = self.norm.export();
+            InputNorm {
+                mean,
+                scale,
+                clip: self.cfg.net.obs_clip,
+            }
+        } else {
+            InputNorm::identity(self.dims.obs_dim + GOAL)
+        }
+    }
+
+    /// The policy's shape.
+    pub fn policy_spec(&self) -> PolicySpec {
+        let kind = match self.cfg.run.algo {
+            AlgoName::Sac | AlgoName::Tqc => PolicyKind::SquashedGaussian,
+            AlgoName::Td3 => PolicyKind::Deterministic,
+            AlgoName::Ppo => PolicyKind::Gaussian,
+        };
+        let n = self.input_norm();
+        PolicySpec {
+            kind,
+            input_dim: self.dims.obs_dim + GOAL,
+            hidden: self.cfg.net.actor_hidden.clone(),
+            action_dim: self.dims.action_dim,
+            obs_clip: n.clip,
+        }
+    }
+
+    /// The policy as the actors evaluate it: `[μ_x, s_x, network…]`.
+    pub fn policy_weights(&self) -> Vec<f32> {
+        let n = self.input_norm();
+        let mut flat = n.mean;
+        flat.extend(n.scale);
+        let net = match &self.algo {
+            Algo::Off(a) => flat_params(a.policy()),
+            Algo::Ppo(p) => flat_params(p.policy()),
+        };
+        flat.extend(net);
+        flat
+    }
+
+    /// The version the next published weights carry (off-policy: bumped by
+    /// [`Learner::publish`]; PPO: by each trained rollout).
+    pub fn policy_version(&self) -> u32 {
+        self.counters.policy_version
+    }
+
+    /// Weights to broadcast, with their version. Off-policy learners count
+    /// a new version per call; PPO's version changes only with a rollout.
+    pub fn publish(&mut self) -> (u32, Vec<f32>) {
+        if !self.on_policy() {
+            self.counters.policy_version += 1;
+        }
+        (self.counters.policy_version, self.policy_weights())
+    }
+
+    /// Writes a complete checkpoint into `dir` (created).
+    pub fn save(&self, dir: &Path) -> Result<(), CheckpointError> {
+        std::fs::create_dir_all(dir).map_err(|e| CheckpointError::new(dir, e))?;
+        match &self.algo {
+            Algo::Off(a) => a.save(dir)?,
+            Algo::Ppo(p) => p.save(dir)?,
+        }
+        let path = dir.join("replay.bin");
+        self.replay.save(&path).map_err(|e| CheckpointError::new(&path, e))?;
+        let state = State {
+            counters: self.counters.clone(),
+            norm: self.norm.clone(),
+            rng: self.rng.clone(),
+        };
+        let path = dir.join("learner.json");
+        let text = serde_json::to_string(&state).map_err(|e| CheckpointError::new(&path, e))?;
+        std::fs::write(&path, text).map_err(|e| CheckpointError::new(&path, e))?;
+        if self.on_policy() {
+            let path = dir.join("rollout.bin");
+            let mut b = Vec::new();
+            for t in &self.rollout {
+                piper_protocol::transition::bytes::write(t, &mut b);
+            }
+            std::fs::write(&path, b).map_err(|e| CheckpointError::new(&path, e))?;
+        }
+        Ok(())
+    }
+
+    /// Restores what [`Learner::save`] wrote (same configuration).
+    pub fn load(&mut self, dir: &Path) -> Result<(), CheckpointError> {
+        match &mut self.algo {
+            Algo::Off(a) => a.load(dir)?,
+            Algo::Ppo(p) => p.load(dir)?,
+        }
+        let path = dir.join("replay.bin");
+        self.replay.load(&path).map_err(|e| CheckpointError::new(&path, e))?;
+        let path = dir.join("learner.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| CheckpointError::new(&path, e))?;
+        let state: State = serde_json::from_str(&text).map_err(|e| CheckpointError::new(&path, e))?;
+        self.counters = state.counters;
+        self.norm = state.norm;
+        self.rng = state.rng;
+        if self.on_policy() {
+            let path = dir.join("rollout.bin");
+            let b = std::fs::read(&path).map_err(|e| CheckpointError::new(&path, e))?;
+            let bytes = piper_protocol::transition::bytes::BYTES;
+            self.rollout = b
+                .chunks_exact(bytes)
+                .filter_map(piper_protocol::transition::bytes::read)
+                .collect();
+        }
+        Ok(())
+    }
+}
