@@ -352,6 +352,11 @@ impl Learner {
         }
         let path = dir.join("replay.bin");
         self.replay.save(&path).map_err(|e| CheckpointError::new(&path, e))?;
+        // The policy as actors see it (little-endian f32), for inspection and
+        // for comparing runs bit for bit (burnpack files carry parameter ids).
+        let path = dir.join("policy.f32");
+        let bytes: Vec<u8> = self.policy_weights().iter().flat_map(|v| v.to_le_bytes()).collect();
+        std::fs::write(&path, bytes).map_err(|e| CheckpointError::new(&path, e))?;
         let state = State {
             counters: self.counters.clone(),
             norm: self.norm.clone(),

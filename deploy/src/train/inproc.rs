@@ -142,7 +142,9 @@ pub struct InProcess {
     metrics: MetricsCsv,
     means: Means,
     started: Instant,
+    /// The actor's counters, now and at the last evaluation.
     stats: WorkerStats,
+    stats_at_eval: WorkerStats,
 }
 
 impl InProcess {
@@ -198,6 +200,7 @@ impl InProcess {
             means: Means::default(),
             started: Instant::now(),
             stats: WorkerStats::default(),
+            stats_at_eval: WorkerStats::default(),
         };
         if let Some(w) = run.state.worker.take() {
             run.send(ToActor::Restore(Box::new(w)))?;
@@ -282,6 +285,10 @@ impl InProcess {
         };
         self.metrics.write(&row, &self.means)?;
         self.state.summary.observe(self.state.env_steps, &eval);
+        let episodes = self.stats.episodes.saturating_sub(self.stats_at_eval.episodes);
+        let successes = self.stats.successes.saturating_sub(self.stats_at_eval.successes);
+        let train_success = successes as f64 / episodes.max(1) as f64;
+        self.stats_at_eval = self.stats.clone();
         let pct = 100.0 * self.state.env_steps as f64 / self.cfg.run.steps.max(1) as f64;
         tracing::info!(
             progress = format!("{pct:.0}%"),
@@ -289,15 +296,13 @@ impl InProcess {
             updates = c.updates,
             success = eval.success_rate,
             final_distance_mm = format!("{:.1}", eval.final_distance_mm),
-            train_success = self.stats.successes as f64 / self.stats.episodes.max(1) as f64,
+            train_success = format!("{:.3}", train_success),
             critic_loss = self.means.mean("critic_loss").map(|v| format!("{v:.4}")),
             actor_loss = self.means.mean("actor_loss").or(self.means.mean("policy_loss")).map(|v| format!("{v:.4}")),
             wall_s = format!("{:.1}", self.wall()),
             "eval"
         );
         self.means.clear();
-        self.stats.episodes = 0;
-        self.stats.successes = 0;
         Ok(())
     }
 

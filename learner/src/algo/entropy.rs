@@ -11,6 +11,11 @@ use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use std::path::Path;
 
+/// The target entropy: the configured one, or −dim(A) (SB3's "auto").
+pub fn target_entropy(configured: Option<f32>, action_dim: usize) -> f32 {
+    configured.unwrap_or(-(action_dim as f32))
+}
+
 /// `log α` as a one-parameter module (so Adam and burnpack handle it).
 #[derive(Module, Debug)]
 pub struct LogAlpha {

@@ -12,7 +12,7 @@
 //!    with the critics as updated in 3 (no gradient into them), one Adam step.
 //! 5. Polyak: `Q̄ ← τ Q + (1 − τ) Q̄`.
 
-use super::entropy::Entropy;
+use super::entropy::{Entropy, target_entropy};
 use super::{ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, scalar};
 use crate::batch::TensorBatch;
 use crate::nets::policy::PolicyNet;
@@ -61,7 +61,7 @@ impl Sac {
         let nets = Nets::new(&common, PolicyKind::SquashedGaussian, cfg.n_critics, 1, device);
         let target_entropy = cfg
             .auto_entropy
-            .then(|| cfg.target_entropy.unwrap_or(-(common.action_dim as f32)));
+            .then(|| target_entropy(cfg.target_entropy, common.action_dim));
         let ad = device.clone().autodiff();
         let entropy = Entropy::new(cfg.ent_coef_init, target_entropy, common.lr, &ad);
         Sac {

@@ -13,7 +13,7 @@
 //! 4. Actor loss `L_π = E[α log π(ã|s) − mean_{k,j} Z_k^j(s, ã)] (+ λ L_phys(ã))`.
 //! 5. Polyak on the critics.
 
-use super::entropy::Entropy;
+use super::entropy::{Entropy, target_entropy};
 use super::{ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, scalar};
 use crate::batch::TensorBatch;
 use crate::nets::policy::PolicyNet;
@@ -73,6 +73,16 @@ pub fn quantile_huber_loss(current: Tensor<2>, target: Tensor<2>) -> Tensor<1> {
     (huber * weight).mean()
 }
 
+/// Pools N critics' quantiles `[B, M]` each, sorts them per sample and keeps
+/// the smallest `N·(M − d)`: `[B, N(M − d)]`.
+pub fn truncated_pool(quantiles: Vec<Tensor<2>>, drop_per_net: usize) -> Tensor<2> {
+    let n = quantiles.len();
+    let pooled = Tensor::cat(quantiles, 1).sort(1);
+    let [_, total] = pooled.dims();
+    let keep = total - n * drop_per_net;
+    pooled.slice(s![.., 0..keep])
+}
+
 /// A TQC learner.
 pub struct Tqc {
     common: Common,
@@ -93,7 +103,7 @@ impl Tqc {
         );
         let target_entropy = cfg
             .auto_entropy
-            .then(|| cfg.target_entropy.unwrap_or(-(common.action_dim as f32)));
+            .then(|| target_entropy(cfg.target_entropy, common.action_dim));
         let ad = device.clone().autodiff();
         Tqc {
             entropy: Entropy::new(cfg.ent_coef_init, target_entropy, common.lr, &ad),
@@ -127,10 +137,10 @@ impl OffPolicy for Tqc {
             .actor
             .valid()
             .sample_squashed(batch.next_x.clone(), normal(rng, b, a_dim, &device));
-        let pooled = Tensor::cat(self.nets.target.forward(batch.next_x.clone(), a_next), 1).sort(1);
-        let n = self.cfg.n_critics;
-        let keep = n * (self.cfg.n_quantiles - self.cfg.top_quantiles_to_drop_per_net);
-        let z = pooled.slice(s![.., 0..keep]) - logp_next.mul_scalar(alpha);
+        let z = truncated_pool(
+            self.nets.target.forward(batch.next_x.clone(), a_next),
+            self.cfg.top_quantiles_to_drop_per_net,
+        ) - logp_next.mul_scalar(alpha);
         let y = batch.reward.clone() + (batch.not_done.clone() * z).mul_scalar(self.common.gamma);
         // 3. quantile Huber loss, averaged over the critics
         let current = self.nets.critic.forward(batch.x.clone(), batch.action.clone());

@@ -1,0 +1,114 @@
+//! `piper train` end to end (in-process): the run directory's files, exact
+//! resume from a checkpoint, and clear errors for bad configurations.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("piper-train-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn train(out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "train",
+        "--task",
+        "FetchReach-v4",
+        "--algo",
+        "sac",
+        "--seed",
+        "3",
+        "--eval-episodes",
+        "4",
+        "--eval-every",
+        "500",
+        "--out",
+    ];
+    let o = out.display().to_string();
+    args.push(&o);
+    args.extend(extra);
+    Command::new(env!("CARGO_BIN_EXE_piper"))
+        .args(&args)
+        .output()
+        .expect("run piper train")
+}
+
+fn ok(o: &std::process::Output) {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// metrics.csv without the wall-clock column.
+fn metrics(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("metrics.csv")).expect("metrics.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let wall = header.iter().position(|c| *c == "wall_s").expect("wall_s column");
+    lines
+        .map(|l| {
+            let mut cells: Vec<&str> = l.split(',').collect();
+            cells.remove(wall);
+            cells.join(",")
+        })
+        .collect()
+}
+
+#[test]
+fn resume_continues_exactly_where_the_checkpoint_left_off() {
+    let (whole, split) = (tmp("whole"), tmp("split"));
+    ok(&train(&whole, &["--steps", "2000"]));
+    ok(&train(&split, &["--steps", "1500"]));
+    ok(&train(&split, &["--steps", "2000", "--resume"]));
+    // Same policy bits (500 updates after the resume: the optimizer state
+    // came back too), same replay, counters and generator, same evaluations.
+    for f in ["policy.f32", "replay.bin", "learner.json"] {
+        let a = std::fs::read(whole.join("checkpoint").join(f)).expect("whole");
+        let b = std::fs::read(split.join("checkpoint").join(f)).expect("split");
+        assert!(a == b, "{f} differs after resume");
+    }
+    assert_eq!(metrics(&whole), metrics(&split));
+    // The run directory has what the README promises.
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(whole.join("summary.json")).expect("summary.json"),
+    )
+    .expect("json");
+    for key in ["steps_to_95", "final_success", "final_distance_mm", "wall_s", "env_steps", "updates"] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}");
+    }
+    assert_eq!(summary["env_steps"], 2000);
+    assert_eq!(summary["updates"], 1000);
+    let config = std::fs::read_to_string(whole.join("config.toml")).expect("config.toml");
+    assert!(config.contains("batch_size = 256"), "{config}");
+    // A second fresh run into a used directory is refused.
+    let again = train(&whole, &["--steps", "100"]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    let _ = std::fs::remove_dir_all(&whole);
+    let _ = std::fs::remove_dir_all(&split);
+}
+
+#[test]
+fn bad_presets_and_flags_are_clear_errors() {
+    let dir = tmp("bad");
+    std::fs::create_dir_all(&dir).expect("tmp");
+    let preset = dir.join("p.toml");
+    std::fs::write(&preset, "[off_policy]\nbatch_sise = 64\n").expect("write");
+    let p = preset.display().to_string();
+    let o = train(&dir.join("run"), &["--preset", &p]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("batch_sise") && err.contains("p.toml"), "{err}");
+    let o = Command::new(env!("CARGO_BIN_EXE_piper"))
+        .args(["train", "--algo", "dqn"])
+        .output()
+        .expect("run");
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("dqn"));
+    let o = Command::new(env!("CARGO_BIN_EXE_piper"))
+        .args(["train", "--task", "FetchFly-v4"])
+        .output()
+        .expect("run");
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("FetchFly"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,219 @@
+//! Loss pieces of each algorithm against hand computations, and whole
+//! learner behaviour: finite updates, exact checkpoint round trips.
+
+use burn::prelude::*;
+use piper_learner::algo::entropy::{Entropy, target_entropy};
+use piper_learner::algo::scalar;
+use piper_learner::algo::tqc::{quantile_huber_loss, truncated_pool};
+use piper_learner::config::{AlgoName, TrainConfig};
+use piper_learner::learner::{EnvDims, Learner};
+use piper_learner::nets::policy::PolicyNet;
+use piper_protocol::policy::{PolicyKind, PolicySpec};
+use piper_protocol::transition::Transition;
+
+fn host<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.into_data().iter::<f32>().collect()
+}
+
+fn mat(rows: usize, cols: usize, v: Vec<f32>) -> Tensor<2> {
+    Tensor::<2>::from_data(TensorData::new(v, [rows, cols]), &Device::flex())
+}
+
+#[test]
+fn tqc_truncation_keeps_the_smallest_pooled_quantiles() {
+    // Two critics, M = 4, d = 1: pool 8, keep the 6 smallest, sorted.
+    let q1 = mat(1, 4, vec![4.0, 0.0, 7.0, 2.0]);
+    let q2 = mat(1, 4, vec![1.0, 9.0, 3.0, 5.0]);
+    let kept = host(truncated_pool(vec![q1, q2], 1));
+    assert_eq!(kept, vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
+}
+
+#[test]
+fn quantile_huber_loss_matches_a_host_reference() {
+    let (b, m, t) = (2, 3, 4);
+    let cur: Vec<f32> = (0..b * m).map(|i| (i as f32 * 0.7).sin() * 2.0).collect();
+    let tgt: Vec<f32> = (0..b * t).map(|i| (i as f32 * 1.3).cos() * 1.5).collect();
+    let got = scalar(quantile_huber_loss(mat(b, m, cur.clone()), mat(b, t, tgt.clone())));
+    let mut want = 0.0f64;
+    for bi in 0..b {
+        for j in 0..m {
+            let tau = (j as f64 + 0.5) / m as f64;
+            for i in 0..t {
+                let u = f64::from(tgt[bi * t + i] - cur[bi * m + j]);
+                let rho = if u.abs() <= 1.0 { 0.5 * u * u } else { u.abs() - 0.5 };
+                want += (tau - f64::from(u8::from(u < 0.0))).abs() * rho;
+            }
+        }
+    }
+    want /= (b * m * t) as f64;
+    assert!((f64::from(got) - want).abs() < 1e-6, "{got} vs {want}");
+}
+
+#[test]
+fn sac_entropy_target_and_temperature_direction() {
+    assert_eq!(target_entropy(None, 4), -4.0);
+    assert_eq!(target_entropy(Some(-2.5), 4), -2.5);
+    let ad = Device::flex().autodiff();
+    let logp = |v: f32| mat(3, 1, vec![v; 3]);
+    // H̄ = −4. Entropy estimate −log π = 0 is above it: α must shrink
+    // (∂J/∂log α = −(log π + H̄) = 4 > 0), by Adam's first step ≈ lr.
+    let mut e = Entropy::new(1.0, Some(-4.0), 1e-2, &ad);
+    e.update(logp(0.0));
+    assert!((e.alpha().ln() + 1e-2).abs() < 1e-4, "α {}", e.alpha());
+    // Entropy −10 is below the target: α must grow.
+    let mut e = Entropy::new(1.0, Some(-4.0), 1e-2, &ad);
+    e.update(logp(10.0));
+    assert!((e.alpha().ln() - 1e-2).abs() < 1e-4, "α {}", e.alpha());
+    // Fixed α does not move.
+    let mut e = Entropy::new(0.2, None, 1e-2, &ad);
+    assert_eq!(e.update(logp(0.0)), 0.0);
+    assert!((e.alpha() - 0.2).abs() < 1e-7);
+}
+
+#[test]
+fn squashed_gaussian_log_prob_matches_the_change_of_variables() {
+    let d = Device::flex();
+    d.seed(3);
+    let spec = PolicySpec {
+        kind: PolicyKind::SquashedGaussian,
+        input_dim: 3,
+        hidden: vec![8],
+        action_dim: 2,
+        obs_clip: 10.0,
+    };
+    let net = PolicyNet::new(&spec, 0.0, &d);
+    let x = mat(2, 3, vec![0.1, -0.4, 0.3, 1.0, 0.5, -0.2]);
+    let eps = mat(2, 2, vec![0.3, -1.2, 0.8, 0.05]);
+    let out = host(net.mlp.forward(x.clone()));
+    let (a, logp) = net.sample_squashed(x, eps);
+    let (a, logp) = (host(a), host(logp));
+    let e = [0.3f64, -1.2, 0.8, 0.05];
+    for r in 0..2 {
+        let mut want = 0.0f64;
+        for k in 0..2 {
+            let mu = f64::from(out[r * 4 + k]);
+            let ls = f64::from(out[r * 4 + 2 + k]).clamp(-20.0, 2.0);
+            let u = mu + ls.exp() * e[r * 2 + k];
+            assert!((f64::from(a[r * 2 + k]) - u.tanh()).abs() < 1e-6);
+            let log_n = -0.5 * e[r * 2 + k].powi(2) - ls - 0.5 * (2.0 * std::f64::consts::PI).ln();
+            want += log_n - (1.0 - u.tanh().powi(2)).ln();
+        }
+        assert!((f64::from(logp[r]) - want).abs() < 1e-4, "{} vs {want}", logp[r]);
+    }
+}
+
+/// Synthetic but well-formed episodes of a Reach-sized task.
+fn episodes(n: usize, actor: u32) -> Vec<Transition> {
+    let mut out = Vec::new();
+    for ep in 0..n {
+        for t in 0..50 {
+            let mut tr = Transition::zeroed(10, 4);
+            tr.actor = actor;
+            tr.episode = ep as u64;
+            tr.step = t as u32;
+            tr.truncated = u8::from(t == 49);
+            let s = (ep * 50 + t) as f32;
+            for (k, v) in tr.obs[..10].iter_mut().enumerate() {
+                *v = (s * 0.01 + k as f32).sin();
+            }
+            for (k, v) in tr.next_obs[..10].iter_mut().enumerate() {
+                *v = ((s + 1.0) * 0.01 + k as f32).sin();
+            }
+            tr.next_achieved_goal = [tr.next_obs[0], tr.next_obs[1], tr.next_obs[2]];
+            tr.desired_goal = [0.5, 0.1, -0.2];
+            for (k, v) in tr.action[..4].iter_mut().enumerate() {
+                *v = ((s + k as f32) * 0.37).sin();
+            }
+            tr.reward = -1.0;
+            out.push(tr);
+        }
+    }
+    out
+}
+
+fn sparse(a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]) {
+    for ((a, d), o) in a.iter().zip(d).zip(out) {
+        let dist = ((a[0] - d[0]).powi(2) + (a[1] - d[1]).powi(2) + (a[2] - d[2]).powi(2)).sqrt();
+        *o = -f32::from(u8::from(dist > 0.05));
+    }
+}
+
+fn learner(algo: AlgoName) -> Learner {
+    let mut cfg = TrainConfig::default();
+    cfg.run.algo = algo;
+    cfg.run.seed = 11;
+    cfg.off_policy.learning_starts = 100;
+    cfg.off_policy.batch_size = 32;
+    cfg.net.actor_hidden = vec![16, 16];
+    cfg.net.critic_hidden = vec![16, 16];
+    cfg.tqc.n_quantiles = 5;
+    cfg.ppo.n_steps = 100;
+    cfg.ppo.batch_size = 25;
+    cfg.ppo.n_epochs = 2;
+    let dims = EnvDims {
+        obs_dim: 10,
+        action_dim: 4,
+        max_episode_steps: 50,
+    };
+    Learner::new(&cfg, dims, Box::new(sparse))
+}
+
+#[test]
+fn every_algorithm_updates_finitely_and_resumes_exactly() {
+    for algo in [AlgoName::Sac, AlgoName::Td3, AlgoName::Tqc, AlgoName::Ppo] {
+        let mut l = learner(algo);
+        let w0 = l.policy_weights();
+        for t in episodes(4, 0) {
+            l.ingest(&t).expect("valid");
+        }
+        assert!(l.updates_due() > 0, "{algo}: updates due");
+        l.train(u64::MAX).expect("trained");
+        let w1 = l.policy_weights();
+        assert_ne!(w0, w1, "{algo}: the policy moved");
+        assert!(w1.iter().all(|v| v.is_finite()), "{algo}: finite");
+
+        // Checkpoint, continue both copies by the same data: bit-identical.
+        let dir = std::env::temp_dir().join(format!("piper-ckpt-{algo}-{}", std::process::id()));
+        l.save(&dir).expect("save");
+        let mut back = learner(algo);
+        back.load(&dir).expect("load");
+        assert_eq!(back.policy_weights(), l.policy_weights(), "{algo}: restored");
+        assert_eq!(back.counters(), l.counters());
+        // PPO only trains on its current version.
+        let version = l.policy_version();
+        let more: Vec<Transition> = episodes(2, 1)
+            .into_iter()
+            .map(|mut t| {
+                t.policy_version = version;
+                t
+            })
+            .collect();
+        for t in &more {
+            l.ingest(t).expect("valid");
+            back.ingest(t).expect("valid");
+        }
+        l.train(u64::MAX).expect("trained");
+        back.train(u64::MAX).expect("trained");
+        assert_eq!(back.policy_weights(), l.policy_weights(), "{algo}: same next update");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[test]
+fn bad_transitions_are_rejected_counted_and_never_stored() {
+    let mut l = learner(AlgoName::Sac);
+    let mut eps = episodes(1, 0);
+    eps[3].obs[2] = f32::NAN;
+    eps[5].action_dim = 7;
+    let mut rejected = 0;
+    for t in &eps {
+        if l.ingest(t).is_err() {
+            rejected += 1;
+        }
+    }
+    assert_eq!(rejected, 2);
+    let c = l.counters();
+    assert_eq!((c.rejected_nonfinite, c.rejected_layout, c.transitions), (1, 1, 48));
+    // Nothing non-finite reached the normaliser.
+    assert!(l.policy_weights().iter().all(|v| v.is_finite()));
+}
