@@ -23,6 +23,8 @@ pub struct Args {
 enum What {
     /// Env steps/s per core, random actions, reset every 50 steps.
     Env(EnvArgs),
+    /// iceoryx2 transport: transitions/s (1 -> 1, P -> 1) and weights broadcast latency.
+    Ipc(crate::bench_ipc::IpcArgs),
 }
 
 #[derive(clap::Args)]
@@ -74,7 +76,13 @@ pub fn load_average() -> [f64; 3] {
 
 /// Runs `piper bench`.
 pub fn run(args: &Args) -> Result<()> {
-    let What::Env(a) = &args.what;
+    match &args.what {
+        What::Env(a) => run_env(a),
+        What::Ipc(a) => crate::bench_ipc::run(a),
+    }
+}
+
+fn run_env(a: &EnvArgs) -> Result<()> {
     if !a.json {
         println!(
             "piper bench env: {} steps x {} repeats, {} control, random actions, reset every 50",
