@@ -23,6 +23,10 @@ pub struct Args {
 enum What {
     /// Env steps/s per core, random actions, reset every 50 steps.
     Env(EnvArgs),
+    /// Learner gradient updates/s (SAC, TD3, TQC at the sizes).
+    Updates(crate::bench_updates::UpdatesArgs),
+    /// Learning curves: `piper train` over several seeds, steps to 95 %.
+    Learn(crate::bench_learn::LearnArgs),
     /// iceoryx2 transport: transitions/s (1 -> 1, P -> 1) and weights broadcast latency.
     Ipc(crate::bench_ipc::IpcArgs),
 }
@@ -79,6 +83,8 @@ pub fn run(args: &Args) -> Result<()> {
     match &args.what {
         What::Env(a) => run_env(a),
         What::Ipc(a) => crate::bench_ipc::run(a),
+        What::Updates(a) => crate::bench_updates::run(a),
+        What::Learn(a) => crate::bench_learn::run(a),
     }
 }
 

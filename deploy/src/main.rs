@@ -2,6 +2,8 @@
 
 mod bench_cmd;
 mod bench_ipc;
+mod bench_learn;
+mod bench_updates;
 mod env_cmd;
 mod oracle_cmd;
 mod train;

@@ -14,7 +14,7 @@ use crate::algo::sac::Sac;
 use crate::algo::td3::Td3;
 use crate::algo::tqc::Tqc;
 use crate::algo::{ActorPenalty, CheckpointError, Common, Losses, OffPolicy};
-use crate::batch::{InputNorm, tensor_batch};
+use crate::batch::{InputNorm, TensorBatch, tensor_batch};
 use crate::config::{AlgoName, TrainConfig};
 use crate::nets::params::flat_params;
 use crate::noise::LearnerRng;
@@ -234,13 +234,13 @@ impl Learner {
         match &mut self.algo {
             Algo::Off(algo) => {
                 for _ in 0..due {
-                    self.replay
-                        .sample(self.cfg.off_policy.batch_size, &mut self.rng, &mut self.sample);
-                    let batch = tensor_batch(
-                        &self.sample.transitions,
+                    let batch = Self::sample_batch(
+                        &self.replay,
+                        &mut self.sample,
+                        &mut self.rng,
                         &norm,
-                        self.dims.obs_dim,
-                        self.dims.action_dim,
+                        &self.cfg,
+                        self.dims,
                         &self.device,
                     );
                     last = Some(algo.update(&batch, &mut self.rng, self.penalty.as_deref()));
@@ -282,6 +282,40 @@ impl Learner {
             }
         }
         last
+    }
+
+    fn sample_batch(
+        replay: &Replay,
+        sample: &mut Batch,
+        rng: &mut LearnerRng,
+        norm: &InputNorm,
+        cfg: &TrainConfig,
+        dims: EnvDims,
+        device: &Device,
+    ) -> TensorBatch {
+        replay.sample(cfg.off_policy.batch_size, rng, sample);
+        tensor_batch(
+            &sample.transitions,
+            norm,
+            dims.obs_dim,
+            dims.action_dim,
+            device,
+        )
+    }
+
+    /// One replay minibatch as tensors (HER relabelled, normalised), as an
+    /// update would draw it (benchmarks time this part separately).
+    pub fn draw_batch(&mut self) -> TensorBatch {
+        let norm = self.input_norm();
+        Self::sample_batch(
+            &self.replay,
+            &mut self.sample,
+            &mut self.rng,
+            &norm,
+            &self.cfg,
+            self.dims,
+            &self.device,
+        )
     }
 
     /// The normaliser as the networks see it.
