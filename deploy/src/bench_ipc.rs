@@ -61,10 +61,12 @@ struct ThroughputRow {
     rates_per_s: Vec<f64>,
     median_per_s: f64,
     lossless: bool,
-    received: u64,
-    gaps: u64,
-    undelivered: u64,
-    gave_up: u64,
+    /// Summed over the repeats (lossless: `messages × repeats`).
+    received_total: u64,
+    gaps_total: u64,
+    undelivered_total: u64,
+    gave_up_total: u64,
+    /// Per run.
     learner_wakeups: u64,
 }
 
@@ -245,10 +247,10 @@ fn throughput(messages: u64, publishers: usize, repeats: usize) -> Result<Throug
             && sum.gaps == 0
             && sum.undelivered == 0
             && sum.gave_up == 0,
-        received: sum.received,
-        gaps: sum.gaps,
-        undelivered: sum.undelivered,
-        gave_up: sum.gave_up,
+        received_total: sum.received,
+        gaps_total: sum.gaps,
+        undelivered_total: sum.undelivered,
+        gave_up_total: sum.gave_up,
         learner_wakeups: sum.wakeups / n,
     })
 }
@@ -441,8 +443,8 @@ pub fn run(a: &IpcArgs) -> Result<()> {
         );
         if !r.lossless {
             println!(
-                "         received {} gaps {} undelivered {} gave_up {}",
-                r.received, r.gaps, r.undelivered, r.gave_up
+                "         over all repeats: received {} gaps {} undelivered {} gave_up {}",
+                r.received_total, r.gaps_total, r.undelivered_total, r.gave_up_total
             );
         }
     }
