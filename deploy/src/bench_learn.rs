@@ -42,6 +42,12 @@ pub struct LearnArgs {
     /// JSON lines instead of the table.
     #[arg(long)]
     json: bool,
+    /// PIPER: the physics penalty with the default λ.
+    #[arg(long)]
+    physics: bool,
+    /// λ_phys (implies --physics).
+    #[arg(long)]
+    lambda_phys: Option<f32>,
 }
 
 #[derive(Serialize)]
@@ -64,8 +70,12 @@ pub fn run(a: &LearnArgs) -> Result<()> {
     let mut reached = 0;
     if !a.json {
         println!(
-            "piper bench learn: {} {} preset {}, 95 % within {} steps",
-            a.task, a.algo, a.preset, a.within
+            "piper bench learn: {} {}{} preset {}, 95 % within {} steps",
+            a.task,
+            a.algo,
+            if a.physics || a.lambda_phys.is_some() { " + PIPER physics" } else { "" },
+            a.preset,
+            a.within
         );
         println!(
             "{:>5} {:>12} {:>14} {:>18} {:>9} {:>10}",
@@ -85,9 +95,17 @@ pub fn run(a: &LearnArgs) -> Result<()> {
             out: None,
             resume: false,
             inproc: true,
+            physics: a.physics,
+            lambda_phys: a.lambda_phys,
+            beta: None,
+            w_reach: None,
+            w_push: None,
+            w_slide: None,
+            w_grasp: None,
         };
         let cfg = train::resolve(&args)?;
-        let dir = a.out.join(format!("{}-{}-{seed}", a.task, a.algo));
+        let tag = if cfg.physics.enabled { "-piper" } else { "" };
+        let dir = a.out.join(format!("{}-{}{tag}-{seed}", a.task, a.algo));
         if dir.exists() {
             std::fs::remove_dir_all(&dir)?;
         }

@@ -22,7 +22,7 @@ use std::time::Instant;
 pub struct UpdatesArgs {
     /// Configurations: sac64 (FetchReach, [64,64], batch 256), sac256
     /// ([256,256], batch 256), tqc (FetchPush zoo: [512,512,512], batch 2048,
-    /// 2 critics x 25 quantiles), td3_64, tqc_reduced ([256,256,256], batch 512).
+    /// 2 critics x 25 quantiles), td3_64, tqc_reduced (the FetchPush reduced preset).
     #[arg(long, value_delimiter = ',', default_value = "sac64,sac256,tqc")]
     configs: Vec<String>,
     /// Timed updates per repeat (default: 300, 30 for tqc).
@@ -67,7 +67,11 @@ fn setup(name: &str) -> Result<(TrainConfig, EnvDims)> {
         "sac256" => (AlgoName::Sac, vec![256, 256], 256, reach),
         "td3_64" => (AlgoName::Td3, vec![64, 64], 256, reach),
         "tqc" => (AlgoName::Tqc, vec![512, 512, 512], 2048, push),
-        "tqc_reduced" => (AlgoName::Tqc, vec![256, 256, 256], 512, push),
+        "tqc_reduced" => {
+            // Whatever the FetchPush reduced preset says.
+            let p = crate::train::preset::resolve("FetchPush-v4", AlgoName::Tqc, "reduced")?;
+            (AlgoName::Tqc, p.net.critic_hidden, p.off_policy.batch_size, push)
+        }
         other => bail!("unknown config '{other}' (sac64, sac256, td3_64, tqc, tqc_reduced)"),
     };
     cfg.run.algo = algo;

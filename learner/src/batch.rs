@@ -55,6 +55,8 @@ pub struct TensorBatch {
     pub not_done: Tensor<2>,
     /// Batch size.
     pub len: usize,
+    /// Physics tensors (only when PIPER is on).
+    pub physics: Option<crate::physics::data::PhysicsBatch>,
 }
 
 /// Builds the tensors of `ts` (all of the run's `obs_dim` and `action_dim`).
@@ -88,5 +90,6 @@ pub fn tensor_batch(
         reward: t2(rew, 1),
         not_done: t2(nd, 1),
         len: b,
+        physics: None,
     }
 }

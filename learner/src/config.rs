@@ -9,6 +9,7 @@ use crate::algo::ppo::PpoConfig;
 use crate::algo::sac::SacConfig;
 use crate::algo::td3::Td3Config;
 use crate::algo::tqc::TqcConfig;
+use crate::physics::PhysicsConfig;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -209,6 +210,8 @@ pub struct TrainConfig {
     pub tqc: TqcConfig,
     /// `[ppo]`.
     pub ppo: PpoConfig,
+    /// `[physics]`: PIPER.
+    pub physics: PhysicsConfig,
 }
 
 /// A configuration that cannot be used.

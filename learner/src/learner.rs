@@ -18,6 +18,8 @@ use crate::batch::{InputNorm, TensorBatch, tensor_batch};
 use crate::config::{AlgoName, TrainConfig};
 use crate::nets::params::flat_params;
 use crate::noise::LearnerRng;
+use crate::physics::data::{ArmModel, physics_batch};
+use crate::physics::{Physics, TaskFamily};
 use crate::normalize::RunningNorm;
 use crate::replay::{Batch, Replay, ReplayConfig, RewardFn};
 use burn::prelude::*;
@@ -72,7 +74,8 @@ pub struct Learner {
     norm: RunningNorm,
     rng: LearnerRng,
     counters: Counters,
-    penalty: Option<Box<dyn ActorPenalty>>,
+    physics: Option<Physics>,
+    arm: Option<ArmModel>,
     sample: Batch,
     raw: Vec<f32>,
     device: Device,
@@ -132,7 +135,17 @@ impl Learner {
             norm: RunningNorm::new(input_dim, f64::from(cfg.net.obs_clip)),
             rng: LearnerRng::seed_from_u64(cfg.run.seed ^ 0x5eed_1ea2_0000_0001),
             counters: Counters::default(),
-            penalty: None,
+            physics: cfg.physics.enabled.then(|| {
+                Physics::new(
+                    &cfg.physics,
+                    TaskFamily::from_task(&cfg.run.task),
+                    cfg.run.algo == AlgoName::Ppo,
+                    dims.obs_dim,
+                    dims.action_dim,
+                    &device,
+                )
+            }),
+            arm: None,
             sample: Batch::default(),
             raw: Vec::with_capacity(input_dim),
             cfg: cfg.clone(),
@@ -142,9 +155,15 @@ impl Learner {
         }
     }
 
-    /// Adds PIPER's physics penalty to every actor loss (`None`: baseline).
-    pub fn set_penalty(&mut self, penalty: Option<Box<dyn ActorPenalty>>) {
-        self.penalty = penalty;
+    /// Gives the physics module the arm model (`assets/fetch/arm.xml`) it
+    /// evaluates the gripper Jacobian with (the reach constraint needs it).
+    pub fn set_arm_model(&mut self, arm: ArmModel) {
+        self.arm = Some(arm);
+    }
+
+    /// PIPER's physics module, when enabled.
+    pub fn physics(&self) -> Option<&Physics> {
+        self.physics.as_ref()
     }
 
     /// The configuration.
@@ -185,6 +204,9 @@ impl Learner {
         if self.cfg.net.normalize {
             policy_input(&t.obs[..self.dims.obs_dim], &t.desired_goal, &mut self.raw);
             self.norm.update(&self.raw);
+        }
+        if let Some(p) = &mut self.physics {
+            p.observe(t);
         }
         self.counters.transitions += 1;
         match self.algo {
@@ -234,7 +256,7 @@ impl Learner {
         match &mut self.algo {
             Algo::Off(algo) => {
                 for _ in 0..due {
-                    let batch = Self::sample_batch(
+                    let mut batch = Self::sample_batch(
                         &self.replay,
                         &mut self.sample,
                         &mut self.rng,
@@ -243,7 +265,22 @@ impl Learner {
                         self.dims,
                         &self.device,
                     );
-                    last = Some(algo.update(&batch, &mut self.rng, self.penalty.as_deref()));
+                    let mut pinn = Losses::default();
+                    if let Some(ph) = &mut self.physics {
+                        let p = physics_batch(
+                            &self.sample.transitions,
+                            self.dims.action_dim,
+                            ph.has_object(),
+                            self.arm.as_mut(),
+                            &self.device,
+                        );
+                        ph.train_pinn(&batch, &p, &mut pinn);
+                        batch.physics = Some(p);
+                    }
+                    let penalty = self.physics.as_ref().map(|p| p as &dyn ActorPenalty);
+                    let mut l = algo.update(&batch, &mut self.rng, penalty);
+                    l.0.extend(pinn.0);
+                    last = Some(l);
                     self.counters.updates += 1;
                 }
             }
@@ -263,14 +300,32 @@ impl Learner {
                         .iter()
                         .map(|t| t.truncated != 0 || t.terminated != 0)
                         .collect();
-                    let batch = tensor_batch(
+                    let mut batch = tensor_batch(
                         &roll,
                         &norm,
                         self.dims.obs_dim,
                         self.dims.action_dim,
                         &self.device,
                     );
-                    let losses = ppo.train(batch, &segments, &ends, &mut self.rng, self.penalty.as_deref());
+                    let mut pinn = Losses::default();
+                    if let Some(ph) = &mut self.physics {
+                        let p = physics_batch(
+                            &roll,
+                            self.dims.action_dim,
+                            ph.has_object(),
+                            self.arm.as_mut(),
+                            &self.device,
+                        );
+                        // The PINN takes one step per minibatch of one epoch.
+                        let mb = self.cfg.ppo.batch_size.max(1);
+                        for _ in 0..roll.len().div_ceil(mb) {
+                            ph.train_pinn(&batch, &p, &mut pinn);
+                        }
+                        batch.physics = Some(p);
+                    }
+                    let penalty = self.physics.as_ref().map(|p| p as &dyn ActorPenalty);
+                    let mut losses = ppo.train(batch, &segments, &ends, &mut self.rng, penalty);
+                    losses.0.extend(pinn.0);
                     let mb = self.cfg.ppo.batch_size.max(1);
                     self.counters.updates +=
                         (self.cfg.ppo.n_epochs * roll.len().div_ceil(mb)) as u64;
@@ -384,6 +439,9 @@ impl Learner {
             Algo::Off(a) => a.save(dir)?,
             Algo::Ppo(p) => p.save(dir)?,
         }
+        if let Some(p) = &self.physics {
+            p.save(dir)?;
+        }
         let path = dir.join("replay.bin");
         self.replay.save(&path).map_err(|e| CheckpointError::new(&path, e))?;
         // The policy as actors see it (little-endian f32), for inspection and
@@ -415,6 +473,9 @@ impl Learner {
         match &mut self.algo {
             Algo::Off(a) => a.load(dir)?,
             Algo::Ppo(p) => p.load(dir)?,
+        }
+        if let Some(p) = &mut self.physics {
+            p.load(dir)?;
         }
         let path = dir.join("replay.bin");
         self.replay.load(&path).map_err(|e| CheckpointError::new(&path, e))?;

@@ -22,6 +22,7 @@ use piper_actor::eval::{EvalResult, evaluate};
 use piper_actor::worker::{ActorWorker, WorkerConfig, WorkerState, WorkerStats};
 use piper_learner::config::TrainConfig;
 use piper_learner::learner::{EnvDims, Learner};
+use piper_learner::physics::data::ArmModel;
 use piper_protocol::policy::{Policy, PolicySpec};
 use piper_protocol::transition::Transition;
 use serde::{Deserialize, Serialize};
@@ -62,7 +63,26 @@ pub fn new_learner(cfg: &TrainConfig, env: &EnvConfig) -> Result<(Learner, EnvDi
     let reward = Box::new(move |a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]| {
         compute_reward(a, d, reward_type, threshold, out)
     });
-    Ok((Learner::new(cfg, dims, reward), dims))
+    let mut learner = Learner::new(cfg, dims, reward);
+    if cfg.physics.enabled {
+        learner.set_arm_model(arm_model()?);
+    }
+    Ok((learner, dims))
+}
+
+/// The 9-dof arm model the physics module evaluates J and FK with
+/// (`assets/fetch/arm.xml`: the arm fixed at the tasks' base pose).
+pub fn arm_model() -> Result<ArmModel> {
+    let path = piper_actor::env::fetch::assets_dir().join("fetch").join("arm.xml");
+    let model = piper_oracle::load(&path).with_context(|| format!("load {}", path.display()))?;
+    let grip_site = model
+        .site("robot0:grip")
+        .ok_or_else(|| anyhow!("{}: no site robot0:grip", path.display()))?;
+    Ok(ArmModel {
+        data: piper_oracle::Data::new(&model),
+        model,
+        grip_site,
+    })
 }
 
 enum ToActor {
@@ -77,6 +97,23 @@ enum FromActor {
     State(Box<WorkerState>),
     Error(String),
 }
+
+/// Metrics columns of PIPER runs (besides the per-joint residuals).
+pub const PHYSICS_COLUMNS: [&str; 13] = [
+    "l_phys",
+    "r_norm",
+    "lambda",
+    "lambda_l_phys",
+    "phys_ratio",
+    "pinn_loss",
+    "pinn_data",
+    "pinn_residual",
+    "pinn_energy",
+    "task_reach",
+    "task_push",
+    "task_slide",
+    "task_grasp",
+];
 
 /// The trainer's own resumable state.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -184,6 +221,10 @@ impl InProcess {
             .spawn(move || actor_thread(wcfg, aspec, arx, atx))
             .context("spawn the actor thread")?;
         let mut extra: Vec<&'static str> = cfg.run.algo.loss_names().to_vec();
+        if cfg.physics.enabled {
+            extra.extend(PHYSICS_COLUMNS);
+            extra.extend(piper_learner::physics::JOINT_NAMES);
+        }
         extra.extend(["rejected", "policy_version"]);
         let metrics = MetricsCsv::open(out, extra, resume)?;
         let mut run = InProcess {
@@ -254,7 +295,11 @@ impl InProcess {
 
     fn train(&mut self) {
         let due = self.learner.updates_due();
-        if let Some(l) = self.learner.train(due) {
+        if let Some(mut l) = self.learner.train(due) {
+            // λ·L_phys relative to the RL actor loss.
+            if let (Some(p), Some(a)) = (l.get("lambda_l_phys"), l.get("actor_loss").or(l.get("policy_loss"))) {
+                l.push("phys_ratio", p / a.abs().max(1e-12));
+            }
             self.means.add(&l.0);
         }
     }
@@ -299,6 +344,9 @@ impl InProcess {
             train_success = format!("{:.3}", train_success),
             critic_loss = self.means.mean("critic_loss").map(|v| format!("{v:.4}")),
             actor_loss = self.means.mean("actor_loss").or(self.means.mean("policy_loss")).map(|v| format!("{v:.4}")),
+            r_norm = self.means.mean("r_norm").map(|v| format!("{v:.4}")),
+            lambda_l_phys = self.means.mean("lambda_l_phys").map(|v| format!("{v:.3e}")),
+            pinn_loss = self.means.mean("pinn_loss").map(|v| format!("{v:.4}")),
             wall_s = format!("{:.1}", self.wall()),
             "eval"
         );

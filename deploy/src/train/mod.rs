@@ -49,6 +49,28 @@ pub struct Args {
     /// Train in one process (actor thread + learner).
     #[arg(long)]
     pub inproc: bool,
+    /// PIPER: add the physics penalty (PINN + residual) with the
+    /// algorithm's default λ (0.005 off-policy, 0.01 PPO).
+    #[arg(long)]
+    pub physics: bool,
+    /// λ_phys (implies --physics).
+    #[arg(long)]
+    pub lambda_phys: Option<f32>,
+    /// β of the PINN's residual term.
+    #[arg(long)]
+    pub beta: Option<f32>,
+    /// Reach constraint weight.
+    #[arg(long)]
+    pub w_reach: Option<f32>,
+    /// Push constraint weight.
+    #[arg(long)]
+    pub w_push: Option<f32>,
+    /// Slide constraint weight.
+    #[arg(long)]
+    pub w_slide: Option<f32>,
+    /// Grasp constraint weight.
+    #[arg(long)]
+    pub w_grasp: Option<f32>,
 }
 
 /// The resolved configuration of `args`.
@@ -67,6 +89,14 @@ pub fn resolve(args: &Args) -> Result<TrainConfig> {
     if let Some(n) = args.eval_every {
         cfg.run.eval_every = n;
     }
+    let ph = &mut cfg.physics;
+    ph.enabled |= args.physics || args.lambda_phys.is_some();
+    ph.lambda = args.lambda_phys.or(ph.lambda);
+    ph.beta = args.beta.unwrap_or(ph.beta);
+    ph.reach_weight = args.w_reach.or(ph.reach_weight);
+    ph.push_weight = args.w_push.or(ph.push_weight);
+    ph.slide_weight = args.w_slide.or(ph.slide_weight);
+    ph.grasp_weight = args.w_grasp.or(ph.grasp_weight);
     cfg.validate()?;
     Ok(cfg)
 }
@@ -100,6 +130,7 @@ pub fn run(args: &Args) -> Result<()> {
     tracing::info!(
         task = %cfg.run.task,
         algo = %cfg.run.algo,
+        physics = cfg.physics.enabled,
         seed = cfg.run.seed,
         steps = cfg.run.steps,
         out = %out.display(),

@@ -288,8 +288,9 @@ impl Ppo {
                     next_x: p.batch.next_x.clone().select(0, idx.clone()),
                     action: p.batch.action.clone().select(0, idx.clone()),
                     reward: p.batch.reward.clone().select(0, idx.clone()),
-                    not_done: p.batch.not_done.clone().select(0, idx),
+                    not_done: p.batch.not_done.clone().select(0, idx.clone()),
                     len: chunk.len(),
+                    physics: p.batch.physics.as_ref().map(|ph| ph.select(idx)),
                 };
                 let (logp, entropy) = self
                     .nets

@@ -60,12 +60,11 @@ pub fn quantile_huber_loss(current: Tensor<2>, target: Tensor<2>) -> Tensor<1> {
     let [_, m] = current.dims();
     let device = current.device();
     let delta = target.unsqueeze_dim::<3>(1) - current.unsqueeze_dim::<3>(2); // [B, M, T]
+    // ρ(u) = c (|u| − c/2) with c = min(|u|, 1): ½u² inside, |u| − ½ outside.
     let abs = delta.clone().abs();
-    let huber = delta
-        .clone()
-        .square()
-        .mul_scalar(0.5)
-        .mask_where(abs.clone().greater_elem(1.0), abs.sub_scalar(0.5));
+    let c = abs.clone().clamp_max(1.0);
+    let huber = c.clone() * (abs - c.mul_scalar(0.5));
+    // |τ_j − 𝟙(u < 0)| carries no gradient: computed on the plain tensor.
     let taus: Vec<f32> = (0..m).map(|j| (j as f32 + 0.5) / m as f32).collect();
     let tau = Tensor::<3>::from_data(TensorData::new(taus, [1, m, 1]), &device);
     let below = delta.inner().lower_elem(0.0).float();

@@ -1,0 +1,420 @@
+//! PIPER's physics: the PINN Φ, the Lagrangian residual, the physics
+//! penalty every algorithm adds to its actor loss, and the task constraints.
+//!
+//! Per learner update, on the replay batch (stored actions a_D):
+//! 1. **PINN step** (own Adam, every `pinn_every` updates):
+//!    `L_PINN = mean((z(s, a_D) − z_obs)²) + β mean(‖r(s, a_D)‖²) [+ w_E mean(e²)]`,
+//!    z the standardised prediction ([`pinn`]), r the scaled residual
+//!    ([`residual`]), e the energy residual (Push/Slide).
+//! 2. **Penalty** on the policy's differentiable action `a = π(s)`:
+//!    `λ(t) · [mean(‖r(s, a)‖²)/n + Σ_k w_k L_k(s, a)]`, with Φ evaluated on a
+//!    plain copy (its parameters get no gradient; θ's gradient flows only
+//!    through `a`, as `2 rᵀ S⁻¹(M ∂Φ/∂a − A) ∂π/∂θ`), `λ(t) = λ·min(1, t/T_warm)`,
+//!    and the task terms `L_k` of [`tasks`].
+//!
+//! λ = 0 with every task weight 0 skips the penalty entirely, which is the
+//! baseline algorithm bit for bit.
+
+pub mod data;
+pub mod pinn;
+pub mod residual;
+pub mod tasks;
+
+use crate::algo::{ActorPenalty, CheckpointError, Losses, adam, load_module, load_optim};
+use crate::algo::{save_module, save_optim, scalar};
+use crate::batch::TensorBatch;
+use crate::normalize::RunningNorm;
+use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::prelude::*;
+use data::PhysicsBatch;
+use pinn::{Pinn, target_scale};
+use piper_protocol::transition::{DOF, Transition};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Fetch joint effort limits (N·m, N for the finger slides): the default
+/// per-joint torque scale of the residual.
+pub const FETCH_TORQUE_SCALE: [f32; DOF] = [33.82, 131.76, 76.94, 66.18, 29.35, 25.7, 7.36, 60.0, 60.0];
+
+/// `[physics]`: PIPER's settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhysicsConfig {
+    /// Add the physics penalty (and train the PINN).
+    pub enabled: bool,
+    /// λ_phys; `None`: 0.005 off-policy, 0.01 PPO (the paper's).
+    pub lambda: Option<f32>,
+    /// β of the PINN's residual term.
+    pub beta: f32,
+    /// PINN hidden widths (the paper: about 162k parameters).
+    pub pinn_hidden: Vec<usize>,
+    /// PINN Adam step size.
+    pub pinn_lr: f64,
+    /// A PINN step every this many learner updates.
+    pub pinn_every: u64,
+    /// λ ramps linearly from 0 over this many updates (0: no warm-up).
+    pub warmup_updates: u64,
+    /// Energy residual weight in the PINN loss; `None`: 1 for Push/Slide, 0 otherwise.
+    pub energy_weight: Option<f32>,
+    /// Reach constraint weight; `None`: 1 on Reach, 0 otherwise.
+    pub reach_weight: Option<f32>,
+    /// Push constraint weight; `None`: 1 on Push.
+    pub push_weight: Option<f32>,
+    /// Slide constraint weight; `None`: 1 on Slide.
+    pub slide_weight: Option<f32>,
+    /// Grasp constraint weight; `None`: 1 on PickAndPlace.
+    pub grasp_weight: Option<f32>,
+    /// Per-joint torque scale S of the residual.
+    pub torque_scale: Vec<f32>,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        PhysicsConfig {
+            enabled: false,
+            lambda: None,
+            beta: 0.1,
+            pinn_hidden: vec![384, 384],
+            pinn_lr: 1e-3,
+            pinn_every: 1,
+            warmup_updates: 0,
+            energy_weight: None,
+            reach_weight: None,
+            push_weight: None,
+            slide_weight: None,
+            grasp_weight: None,
+            torque_scale: FETCH_TORQUE_SCALE.to_vec(),
+        }
+    }
+}
+
+/// Which Fetch task (decides the default weights and the PINN's outputs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TaskFamily {
+    /// Reach.
+    Reach,
+    /// Push.
+    Push,
+    /// Slide.
+    Slide,
+    /// PickAndPlace.
+    PickAndPlace,
+}
+
+impl TaskFamily {
+    /// From a Gymnasium id.
+    pub fn from_task(task: &str) -> TaskFamily {
+        let t = task.to_ascii_lowercase();
+        if t.contains("push") {
+            TaskFamily::Push
+        } else if t.contains("slide") {
+            TaskFamily::Slide
+        } else if t.contains("pick") {
+            TaskFamily::PickAndPlace
+        } else {
+            TaskFamily::Reach
+        }
+    }
+
+    /// Whether the task has an object.
+    pub fn has_object(self) -> bool {
+        self != TaskFamily::Reach
+    }
+}
+
+/// The resolved weights.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Weights {
+    /// λ.
+    pub lambda: f32,
+    /// β.
+    pub beta: f32,
+    /// Energy residual in the PINN loss.
+    pub energy: f32,
+    /// Reach term.
+    pub reach: f32,
+    /// Push term.
+    pub push: f32,
+    /// Slide term.
+    pub slide: f32,
+    /// Grasp term.
+    pub grasp: f32,
+}
+
+impl Weights {
+    /// Defaults of `cfg` for `family` (`on_policy`: PPO's λ).
+    pub fn resolve(cfg: &PhysicsConfig, family: TaskFamily, on_policy: bool) -> Weights {
+        let on = |w: Option<f32>, f: TaskFamily| w.unwrap_or(if family == f { 1.0 } else { 0.0 });
+        let energy = cfg.energy_weight.unwrap_or(
+            if matches!(family, TaskFamily::Push | TaskFamily::Slide) {
+                1.0
+            } else {
+                0.0
+            },
+        );
+        Weights {
+            lambda: cfg.lambda.unwrap_or(if on_policy { 0.01 } else { 0.005 }),
+            beta: cfg.beta,
+            energy,
+            reach: on(cfg.reach_weight, TaskFamily::Reach),
+            push: on(cfg.push_weight, TaskFamily::Push),
+            slide: on(cfg.slide_weight, TaskFamily::Slide),
+            grasp: on(cfg.grasp_weight, TaskFamily::PickAndPlace),
+        }
+    }
+
+    /// Whether anything is added to the actor loss.
+    pub fn any(&self) -> bool {
+        self.lambda != 0.0
+    }
+}
+
+/// The PINN, its optimizer and statistics, and the penalty it defines.
+pub struct Physics {
+    cfg: PhysicsConfig,
+    weights: Weights,
+    family: TaskFamily,
+    obs_dim: usize,
+    /// Φ (autodiff) and its plain copy for the penalty.
+    pinn: Pinn,
+    pinn_plain: Pinn,
+    opt: ModuleOptimizer,
+    /// Running statistics of the PINN targets (q̈_obs, object acceleration).
+    targets: RunningNorm,
+    inv_scale: Tensor<2>,
+    scale: Tensor<2>,
+    /// Learner updates seen (warm-up).
+    updates: u64,
+    raw: Vec<f32>,
+}
+
+/// Counters the checkpoint keeps.
+#[derive(Serialize, Deserialize)]
+struct PhysicsState {
+    targets: RunningNorm,
+    updates: u64,
+}
+
+impl Physics {
+    /// PIPER for a task of `obs_dim` observations and `action_dim` actions.
+    pub fn new(
+        cfg: &PhysicsConfig,
+        family: TaskFamily,
+        on_policy: bool,
+        obs_dim: usize,
+        action_dim: usize,
+        device: &Device,
+    ) -> Physics {
+        let out = DOF + if family.has_object() { 3 } else { 0 };
+        let ad = device.clone().autodiff();
+        let pinn = Pinn::new(obs_dim, action_dim, &cfg.pinn_hidden, out, &ad);
+        crate::nets::params::flat_params(&pinn);
+        let scale: Vec<f32> = (0..DOF)
+            .map(|j| cfg.torque_scale.get(j).copied().unwrap_or(1.0).max(1e-6))
+            .collect();
+        let inv: Vec<f32> = scale.iter().map(|s| 1.0 / s).collect();
+        Physics {
+            weights: Weights::resolve(cfg, family, on_policy),
+            pinn_plain: pinn.valid(),
+            pinn,
+            opt: adam(),
+            targets: RunningNorm::new(out, f64::MAX),
+            inv_scale: Tensor::<2>::from_data(TensorData::new(inv, [1, DOF]), device),
+            scale: Tensor::<2>::from_data(TensorData::new(scale, [1, DOF]), device),
+            updates: 0,
+            raw: Vec::new(),
+            cfg: cfg.clone(),
+            family,
+            obs_dim,
+        }
+    }
+
+    /// The resolved weights.
+    pub fn weights(&self) -> Weights {
+        self.weights
+    }
+
+    /// PINN parameters.
+    pub fn pinn_params(&self) -> usize {
+        self.pinn.num_params()
+    }
+
+    /// Adds an accepted transition's targets to the running statistics.
+    pub fn observe(&mut self, t: &Transition) {
+        self.raw.clear();
+        self.raw.extend_from_slice(&t.qdd_obs);
+        if self.family.has_object() {
+            for k in 0..3 {
+                let v = (t.obs[14 + k] + t.obs[20 + k]) / data::DT;
+                let v2 = (t.next_obs[14 + k] + t.next_obs[20 + k]) / data::DT;
+                self.raw.push((v2 - v) / data::DT);
+            }
+        }
+        self.targets.update(&self.raw);
+    }
+
+    /// The task's object flag (for building physics batches).
+    pub fn has_object(&self) -> bool {
+        self.family.has_object()
+    }
+
+    fn x_obs(&self, batch: &TensorBatch) -> Tensor<2> {
+        batch.x.clone().slice(s![.., 0..self.obs_dim])
+    }
+
+    /// Φ's prediction `(q̈̂ [B, n], â [B, 3] or None)` of `pinn` on `a`.
+    fn predict(
+        &self,
+        pinn: &Pinn,
+        batch: &TensorBatch,
+        action: Tensor<2>,
+    ) -> (Tensor<2>, Option<Tensor<2>>) {
+        let device = batch.x.device();
+        let (mu, sd) = target_scale(&self.targets, &device);
+        let phi = pinn.forward(self.x_obs(batch), action) * sd + mu;
+        let qdd = phi.clone().slice(s![.., 0..DOF]);
+        let acc = self.family.has_object().then(|| phi.slice(s![.., DOF..DOF + 3]));
+        (qdd, acc)
+    }
+
+    /// One PINN step on the batch's stored actions (if due); its losses
+    /// go into `out`.
+    pub fn train_pinn(&mut self, batch: &TensorBatch, p: &PhysicsBatch, out: &mut Losses) {
+        self.updates += 1;
+        if !(self.updates - 1).is_multiple_of(self.cfg.pinn_every.max(1)) {
+            return;
+        }
+        let device = batch.x.device();
+        let (mu, sd) = target_scale(&self.targets, &device);
+        let z = self.pinn.forward(self.x_obs(batch), batch.action.clone());
+        let mut target = p.qdd_obs.clone();
+        if let Some(o) = &p.object {
+            target = Tensor::cat(vec![target, o.acc_obs.clone()], 1);
+        }
+        let z_obs = (target - mu.clone()) / sd.clone();
+        let data = (z.clone() - z_obs).square().mean();
+        let phi = z * sd + mu;
+        let qdd = phi.slice(s![.., 0..DOF]);
+        let r = residual::residual(p, qdd, batch.action.clone(), &self.inv_scale);
+        let res = r.clone().square().mean();
+        let mut loss = data.clone() + res.clone().mul_scalar(self.weights.beta);
+        if self.weights.energy != 0.0 {
+            let e = residual::energy_residual(p, r, &self.scale).square().mean();
+            out.push("pinn_energy", scalar(e.clone().inner()));
+            loss = loss + e.mul_scalar(self.weights.energy);
+        }
+        out.push("pinn_data", scalar(data.inner()));
+        out.push("pinn_residual", scalar(res.inner()));
+        out.push("pinn_loss", scalar(loss.clone().inner()));
+        let g = GradientsParams::from_grads(loss.backward(), &self.pinn);
+        self.pinn = self.opt.step(self.cfg.pinn_lr, self.pinn.clone(), g);
+        self.pinn_plain = self.pinn.valid();
+    }
+
+    /// λ(t).
+    pub fn lambda_now(&self) -> f32 {
+        let w = self.cfg.warmup_updates;
+        let ramp = if w == 0 {
+            1.0
+        } else {
+            (self.updates as f32 / w as f32).min(1.0)
+        };
+        self.weights.lambda * ramp
+    }
+
+    /// Saves the PINN, its optimizer and statistics.
+    pub fn save(&self, dir: &Path) -> Result<(), CheckpointError> {
+        save_module(&self.pinn, dir, "pinn")?;
+        save_optim(&self.opt, dir, "pinn")?;
+        let path = dir.join("physics.json");
+        let s = PhysicsState {
+            targets: self.targets.clone(),
+            updates: self.updates,
+        };
+        let text = serde_json::to_string(&s).map_err(|e| CheckpointError::new(&path, e))?;
+        std::fs::write(&path, text).map_err(|e| CheckpointError::new(&path, e))
+    }
+
+    /// Loads what [`Physics::save`] wrote.
+    pub fn load(&mut self, dir: &Path) -> Result<(), CheckpointError> {
+        self.pinn = load_module(self.pinn.clone(), dir, "pinn")?;
+        self.pinn_plain = self.pinn.valid();
+        self.opt = load_optim(dir, "pinn")?;
+        let path = dir.join("physics.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| CheckpointError::new(&path, e))?;
+        let s: PhysicsState = serde_json::from_str(&text).map_err(|e| CheckpointError::new(&path, e))?;
+        self.targets = s.targets;
+        self.updates = s.updates;
+        Ok(())
+    }
+}
+
+impl ActorPenalty for Physics {
+    fn penalty(
+        &self,
+        batch: &TensorBatch,
+        action: Tensor<2>,
+        out: &mut Losses,
+    ) -> Option<Tensor<1>> {
+        let p = batch.physics.as_ref()?;
+        let lambda = self.lambda_now();
+        if !self.weights.any() {
+            return None;
+        }
+        let (qdd, acc) = self.predict(&self.pinn_plain, batch, action.clone());
+        let r = residual::residual(p, qdd.clone(), action.clone(), &self.inv_scale);
+        // Telemetry: per-joint RMS residual and the total.
+        let per_joint = r.clone().inner().square().mean_dim(0).sqrt();
+        for (j, v) in per_joint.into_data().iter::<f32>().enumerate() {
+            out.push(JOINT_NAMES[j.min(DOF - 1)], v);
+        }
+        let l_phys = r.square().sum_dim(1).mean().div_scalar(DOF as f64);
+        let lp = scalar(l_phys.clone().inner());
+        out.push("r_norm", lp.sqrt());
+        out.push("l_phys", lp);
+        let mut total = l_phys;
+        let w = self.weights;
+        if w.reach != 0.0
+            && let Some(g) = &p.grip
+        {
+            let t = tasks::reach(g, qdd);
+            out.push("task_reach", scalar(t.clone().inner()));
+            total = total + t.mul_scalar(w.reach);
+        }
+        if let (Some(o), Some(acc)) = (&p.object, acc) {
+            if w.push != 0.0 {
+                let t = tasks::push(o, acc.clone());
+                out.push("task_push", scalar(t.clone().inner()));
+                total = total + t.mul_scalar(w.push);
+            }
+            if w.slide != 0.0 {
+                let t = tasks::slide(o, acc.clone());
+                out.push("task_slide", scalar(t.clone().inner()));
+                total = total + t.mul_scalar(w.slide);
+            }
+            if w.grasp != 0.0 {
+                let tau = residual::torque(p, action).slice(s![.., 7..9]);
+                let t = tasks::grasp(o, acc, tau);
+                out.push("task_grasp", scalar(t.clone().inner()));
+                total = total + t.mul_scalar(w.grasp);
+            }
+        }
+        let weighted = total.mul_scalar(lambda);
+        out.push("lambda", lambda);
+        out.push("lambda_l_phys", scalar(weighted.clone().inner()));
+        Some(weighted)
+    }
+}
+
+/// Telemetry names of the per-joint residuals.
+pub const JOINT_NAMES: [&str; DOF] = [
+    "r_shoulder_pan",
+    "r_shoulder_lift",
+    "r_upperarm_roll",
+    "r_elbow_flex",
+    "r_forearm_roll",
+    "r_wrist_flex",
+    "r_wrist_roll",
+    "r_finger_r",
+    "r_finger_l",
+];

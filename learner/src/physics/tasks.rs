@@ -1,0 +1,87 @@
+//! Task constraints: extra, switchable physics terms of the actor loss, each
+//! a function of the policy's action through the PINN's prediction (and,
+//! for the grasp, through the finger torque). All are dimensionless and
+//! averaged over the samples where they apply. Δt = 0.04 s, g = 9.81 m/s².
+//!
+//! - **Reach** (the paper's ‖FK(q) − g‖² does not depend on the action; we
+//!   use the predicted next gripper position):
+//!   `x̂ = FK(q) + J(q)(q̇Δt + ½ q̈̂ Δt²)`, `L = ‖x̂ − g‖² / ε²`, ε = 0.05 m.
+//! - **Push** (friction work vs kinetic energy over a step, with the
+//!   predicted object acceleration â, `v' = v + âΔt`, `v̄ = v + ½âΔt`):
+//!   `r = [½m(‖v'‖² − ‖v‖²) − I·v̄ + μN‖v̄_xy‖Δt] / (m v_ref²)`,
+//!   v_ref = 0.1 m/s, where the robot touches or the object moves.
+//! - **Slide**: free sliding (no robot contact, ‖v_xy‖ > 1 cm/s) obeys Coulomb,
+//!   `r = (â_xy + μ g v_xy/‖v_xy‖) / (μ g)`; at impact (robot contact)
+//!   impulse–momentum, `r = (m â Δt − I + μNΔt v_xy/‖v_xy‖) / (m v_ref)`.
+//! - **Grasp** (force closure while both fingers hold the lifted object):
+//!   `h = max(0, m(g + â_z) − μ F_grip) / (m g)`, `F_grip = Σ_fingers
+//!   max(0, −τ_f(a))` (closing force of the finger slides), `L = h²`.
+
+use super::data::{DT, GripBatch, ObjectBatch};
+use burn::prelude::*;
+
+const G: f32 = 9.81;
+const V_REF: f32 = 0.1;
+
+/// Mean of `values` `[B,1]` over `mask` `[B,1]` (0 if the mask is empty).
+fn masked_mean(values: Tensor<2>, mask: Tensor<2>) -> Tensor<1> {
+    let n = mask.clone().sum().add_scalar(1e-6);
+    (values * mask).sum() / n
+}
+
+/// Reach: `‖x̂ − g‖² / 0.05²` with `x̂ = drift + ½Δt² J q̈̂`.
+pub fn reach(grip: &GripBatch, qdd: Tensor<2>) -> Tensor<1> {
+    let [b, n] = qdd.dims();
+    let jq = grip.jac.clone().matmul(qdd.reshape([b, n, 1])).reshape([b, 3]);
+    let x = grip.drift.clone() + jq.mul_scalar(0.5 * DT * DT);
+    (x - grip.goal.clone()).square().sum_dim(1).mean().div_scalar(0.05 * 0.05)
+}
+
+fn norm_xy(v: Tensor<2>) -> Tensor<2> {
+    v.slice(s![.., 0..2]).square().sum_dim(1).add_scalar(1e-12).sqrt()
+}
+
+/// Push: the energy balance residual, squared, where it applies.
+pub fn push(o: &ObjectBatch, acc: Tensor<2>) -> Tensor<1> {
+    let v = o.vel.clone();
+    let v_next = v.clone() + acc.clone().mul_scalar(DT);
+    let v_mid = v.clone() + acc.mul_scalar(0.5 * DT);
+    let dke = (v_next.square().sum_dim(1) - v.clone().square().sum_dim(1))
+        .mul(o.mass.clone())
+        .mul_scalar(0.5);
+    let work = (o.impulse.clone() * v_mid.clone()).sum_dim(1);
+    let friction = o.friction.clone() * o.table_normal.clone() * norm_xy(v_mid).mul_scalar(DT);
+    let r = (dke - work + friction) / o.mass.clone().mul_scalar(V_REF * V_REF).add_scalar(1e-9);
+    let moving = norm_xy(v).greater_elem(1e-3).float();
+    let mask = (moving + o.touched.clone()).clamp_max(1.0);
+    masked_mean(r.square(), mask)
+}
+
+/// Slide: Coulomb sliding and impulse–momentum at impact, squared.
+pub fn slide(o: &ObjectBatch, acc: Tensor<2>) -> Tensor<1> {
+    let v = o.vel.clone();
+    let speed = norm_xy(v.clone());
+    let dir = v.slice(s![.., 0..2]) / speed.clone();
+    let mu_g = o.friction.clone().mul_scalar(G);
+    let a_xy = acc.clone().slice(s![.., 0..2]);
+    let free = (a_xy + dir.clone() * mu_g.clone()) / mu_g.add_scalar(1e-6);
+    let sliding = speed.greater_elem(1e-2).float() * (o.touched.clone().neg().add_scalar(1.0));
+    let l_free = masked_mean(free.square().sum_dim(1), sliding);
+    let m = o.mass.clone();
+    let imp_xy = o.impulse.clone().slice(s![.., 0..2]);
+    let fric = dir * (o.friction.clone() * o.table_normal.clone()).mul_scalar(DT);
+    let impact = (acc.slice(s![.., 0..2]) * m.clone().mul_scalar(DT) - imp_xy + fric)
+        / m.mul_scalar(V_REF).add_scalar(1e-9);
+    let l_impact = masked_mean(impact.square().sum_dim(1), o.touched.clone());
+    l_free + l_impact
+}
+
+/// Grasp: the force-closure hinge, squared, where the object is held.
+/// `finger_torque` `[B, 2]` is τ of the r and l finger slides at the action.
+pub fn grasp(o: &ObjectBatch, acc: Tensor<2>, finger_torque: Tensor<2>) -> Tensor<1> {
+    let grip = finger_torque.neg().clamp_min(0.0).sum_dim(1);
+    let need = o.mass.clone() * acc.slice(s![.., 2..3]).add_scalar(G);
+    let h = (need - o.friction.clone() * grip).clamp_min(0.0)
+        / o.mass.clone().mul_scalar(G).add_scalar(1e-9);
+    masked_mean(h.square(), o.grasped.clone())
+}
