@@ -239,6 +239,11 @@ impl Physics {
         self.pinn.num_params()
     }
 
+    /// The PINN (autodiff copy).
+    pub fn pinn(&self) -> &Pinn {
+        &self.pinn
+    }
+
     /// Adds an accepted transition's targets to the running statistics.
     pub fn observe(&mut self, t: &Transition) {
         self.raw.clear();

@@ -1,0 +1,326 @@
+//! PIPER's physics penalty: the gradient check (autodiff vs central finite
+//! differences vs the closed form 2 rᵀS⁻¹(M ∂Φ/∂a − A) ∂π/∂θ), the λ = 0
+//! identity with the baseline, and finite PINN training.
+
+use burn::optim::GradientsParams;
+use burn::prelude::*;
+use piper_learner::algo::{ActorPenalty, Losses, scalar};
+use piper_learner::batch::TensorBatch;
+use piper_learner::config::{AlgoName, TrainConfig};
+use piper_learner::learner::{EnvDims, Learner};
+use piper_learner::nets::params::flat_params;
+use piper_learner::nets::policy::PolicyNet;
+use piper_learner::physics::data::physics_batch;
+use piper_learner::physics::{Physics, PhysicsConfig, TaskFamily};
+use piper_protocol::policy::{PolicyKind, PolicySpec};
+use piper_protocol::transition::{DOF, MAX_ACTION, Transition};
+
+const OBS: usize = 10;
+const ACT: usize = 4;
+const IN: usize = OBS + 3;
+
+/// Deterministic pseudo-random values in [−1, 1].
+fn wave(i: usize, k: f64) -> f64 {
+    ((i as f64 + 1.0) * k).sin()
+}
+
+/// Transitions with a symmetric positive-definite M and arbitrary b, A, c.
+fn records(n: usize) -> Vec<Transition> {
+    (0..n)
+        .map(|s| {
+            let mut t = Transition::zeroed(OBS, ACT);
+            for (k, v) in t.obs[..OBS].iter_mut().enumerate() {
+                *v = wave(s * 31 + k, 0.7) as f32;
+            }
+            t.desired_goal = [0.1, -0.2, 0.3];
+            for r in 0..DOF {
+                for c in 0..DOF {
+                    let sym = wave(s + r * c + r + c, 0.3) * 0.1;
+                    t.mass[r * DOF + c] = (sym + if r == c { 1.5 } else { 0.0 }) as f32;
+                }
+                for c in 0..ACT {
+                    t.a[r * MAX_ACTION + c] = (5.0 * wave(s * 7 + r * 5 + c, 0.9)) as f32;
+                }
+                t.bias[r] = (3.0 * wave(s * 3 + r, 1.1)) as f32;
+                t.c[r] = wave(s * 11 + r, 0.5) as f32;
+                t.qd[r] = wave(s * 13 + r, 0.4) as f32;
+                t.qdd_obs[r] = (2.0 * wave(s * 17 + r, 0.6)) as f32;
+            }
+            t
+        })
+        .collect()
+}
+
+fn batch(ts: &[Transition], d: &Device) -> TensorBatch {
+    let mut x = Vec::new();
+    for t in ts {
+        x.extend_from_slice(&t.obs[..OBS]);
+        x.extend_from_slice(&t.desired_goal);
+    }
+    let b = ts.len();
+    let z = |c: usize| Tensor::<2>::zeros([b, c], d);
+    TensorBatch {
+        x: Tensor::<2>::from_data(TensorData::new(x, [b, IN]), d),
+        next_x: z(IN),
+        action: z(ACT),
+        reward: z(1),
+        not_done: z(1),
+        len: b,
+        physics: Some(physics_batch(ts, ACT, false, None, d)),
+    }
+}
+
+fn linear(flat: &[f32], off: &mut usize, din: usize, dout: usize) -> (Vec<f64>, Vec<f64>) {
+    let w: Vec<f64> = flat[*off..*off + din * dout].iter().map(|&v| f64::from(v)).collect();
+    *off += din * dout;
+    let b: Vec<f64> = flat[*off..*off + dout].iter().map(|&v| f64::from(v)).collect();
+    *off += dout;
+    (w, b)
+}
+
+/// Host f64 reference of the penalty `λ mean_b(Σⱼ rⱼ²)/n` for a linear
+/// deterministic policy `a = tanh(x W + w0)` and a linear PINN
+/// `Φ = [x_obs, a] P + p` (targets standardised with μ = 0, σ = 1).
+struct Reference {
+    pw: Vec<f64>,
+    pb: Vec<f64>,
+    scale: Vec<f64>,
+    lambda: f64,
+    ts: Vec<Transition>,
+}
+
+impl Reference {
+    fn actions(&self, theta: &[f64]) -> Vec<Vec<f64>> {
+        let (w, w0) = theta.split_at(IN * ACT);
+        self.ts
+            .iter()
+            .map(|t| {
+                let x: Vec<f64> = t.obs[..OBS]
+                    .iter()
+                    .chain(&t.desired_goal)
+                    .map(|&v| f64::from(v))
+                    .collect();
+                (0..ACT)
+                    .map(|j| (w0[j] + (0..IN).map(|i| x[i] * w[i * ACT + j]).sum::<f64>()).tanh())
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Residuals of sample s at action a, and ∂r/∂a (n × A).
+    fn residual(&self, s: usize, a: &[f64]) -> (Vec<f64>, Vec<Vec<f64>>) {
+        let t = &self.ts[s];
+        let inp: Vec<f64> = t.obs[..OBS]
+            .iter()
+            .map(|&v| f64::from(v))
+            .chain(a.iter().copied())
+            .collect();
+        let phi: Vec<f64> = (0..DOF)
+            .map(|j| self.pb[j] + (0..OBS + ACT).map(|i| inp[i] * self.pw[i * DOF + j]).sum::<f64>())
+            .collect();
+        let m = |r: usize, c: usize| f64::from(t.mass[r * DOF + c]);
+        let am = |r: usize, c: usize| f64::from(t.a[r * MAX_ACTION + c]);
+        let mut r = vec![0.0; DOF];
+        let mut dr = vec![vec![0.0; ACT]; DOF];
+        for j in 0..DOF {
+            let mq: f64 = (0..DOF).map(|k| m(j, k) * phi[k]).sum();
+            let tau: f64 = (0..ACT).map(|k| am(j, k) * a[k]).sum::<f64>() + f64::from(t.c[j]);
+            r[j] = (mq + f64::from(t.bias[j]) - tau) / self.scale[j];
+            for (col, d) in dr[j].iter_mut().enumerate() {
+                // ∂Φ_k/∂a_col = P[OBS + col, k]
+                let m_dphi: f64 = (0..DOF).map(|k| m(j, k) * self.pw[(OBS + col) * DOF + k]).sum();
+                *d = (m_dphi - am(j, col)) / self.scale[j];
+            }
+        }
+        (r, dr)
+    }
+
+    fn loss(&self, theta: &[f64]) -> f64 {
+        let acts = self.actions(theta);
+        let mut l = 0.0;
+        for (s, a) in acts.iter().enumerate() {
+            let (r, _) = self.residual(s, a);
+            l += r.iter().map(|v| v * v).sum::<f64>();
+        }
+        self.lambda * l / (self.ts.len() * DOF) as f64
+    }
+
+    /// The closed form: ∂L/∂θ = λ/(B n) Σ_s 2 rᵀ (S⁻¹(M ∂Φ/∂a − A)) ∂a/∂θ.
+    fn closed_form(&self, theta: &[f64]) -> Vec<f64> {
+        let acts = self.actions(theta);
+        let mut g = vec![0.0; theta.len()];
+        let k = self.lambda / (self.ts.len() * DOF) as f64;
+        for (s, a) in acts.iter().enumerate() {
+            let (r, dr) = self.residual(s, a);
+            let t = &self.ts[s];
+            let x: Vec<f64> = t.obs[..OBS]
+                .iter()
+                .chain(&t.desired_goal)
+                .map(|&v| f64::from(v))
+                .collect();
+            for col in 0..ACT {
+                let dl_da: f64 = 2.0 * (0..DOF).map(|j| r[j] * dr[j][col]).sum::<f64>();
+                let dtanh = 1.0 - a[col] * a[col];
+                for i in 0..IN {
+                    g[i * ACT + col] += k * dl_da * dtanh * x[i];
+                }
+                g[IN * ACT + col] += k * dl_da * dtanh;
+            }
+        }
+        g
+    }
+}
+
+#[test]
+fn physics_gradient_equals_finite_differences_and_the_closed_form() {
+    let d = Device::flex();
+    d.seed(5);
+    let ad = d.clone().autodiff();
+    let spec = PolicySpec {
+        kind: PolicyKind::Deterministic,
+        input_dim: IN,
+        hidden: vec![],
+        action_dim: ACT,
+        obs_clip: 10.0,
+    };
+    let policy = PolicyNet::new(&spec, 0.0, &ad);
+    let cfg = PhysicsConfig {
+        enabled: true,
+        lambda: Some(0.5),
+        pinn_hidden: vec![],
+        reach_weight: Some(0.0),
+        ..PhysicsConfig::default()
+    };
+    let physics = Physics::new(&cfg, TaskFamily::Reach, false, OBS, ACT, &d);
+    let ts = records(6);
+    let b = batch(&ts, &d);
+    // autodiff
+    let a = policy.deterministic(b.x.clone());
+    let mut out = Losses::default();
+    let loss = physics.penalty(&b, a, &mut out).expect("penalty on");
+    let value = f64::from(scalar(loss.clone().inner()));
+    let grads = GradientsParams::from_grads(loss.backward(), &policy);
+    let layer = &policy.mlp.layers[0];
+    let gw: Vec<f64> = grads
+        .get::<2>(layer.weight.id)
+        .expect("weight grad")
+        .into_data()
+        .iter::<f32>()
+        .map(f64::from)
+        .collect();
+    let gb: Vec<f64> = grads
+        .get::<1>(layer.bias.as_ref().expect("bias").id)
+        .expect("bias grad")
+        .into_data()
+        .iter::<f32>()
+        .map(f64::from)
+        .collect();
+    let autodiff: Vec<f64> = gw.into_iter().chain(gb).collect();
+    // host reference in f64
+    let theta: Vec<f64> = flat_params(&policy).iter().map(|&v| f64::from(v)).collect();
+    let pinn = flat_params(physics.pinn());
+    let mut off = 0;
+    let (pw, pb) = linear(&pinn, &mut off, OBS + ACT, DOF);
+    let reference = Reference {
+        pw,
+        pb,
+        scale: cfg.torque_scale.iter().map(|&v| f64::from(v)).collect(),
+        lambda: 0.5,
+        ts,
+    };
+    let l_ref = reference.loss(&theta);
+    assert!((value - l_ref).abs() <= 1e-4 * l_ref.abs(), "loss {value} vs {l_ref}");
+    let closed = reference.closed_form(&theta);
+    let h = 1e-5;
+    let mut worst_fd = 0.0f64;
+    let mut worst_closed = 0.0f64;
+    let gmax = closed.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for i in 0..theta.len() {
+        let mut p = theta.clone();
+        p[i] += h;
+        let lp = reference.loss(&p);
+        p[i] -= 2.0 * h;
+        let lm = reference.loss(&p);
+        let fd = (lp - lm) / (2.0 * h);
+        worst_fd = worst_fd.max((autodiff[i] - fd).abs() / gmax);
+        worst_closed = worst_closed.max((autodiff[i] - closed[i]).abs() / gmax);
+        assert!((fd - closed[i]).abs() <= 1e-6 * gmax, "fd vs closed form at {i}");
+    }
+    println!(
+        "gradient check: {} parameters, max |autodiff − FD| / max|g| = {worst_fd:.2e}, \
+         max |autodiff − closed form| / max|g| = {worst_closed:.2e}",
+        theta.len()
+    );
+    assert!(worst_fd < 1e-3 && worst_closed < 1e-3);
+}
+
+fn sparse(a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]) {
+    for ((a, d), o) in a.iter().zip(d).zip(out) {
+        let dist = ((a[0] - d[0]).powi(2) + (a[1] - d[1]).powi(2) + (a[2] - d[2]).powi(2)).sqrt();
+        *o = -f32::from(u8::from(dist > 0.05));
+    }
+}
+
+fn learner(algo: AlgoName, physics: Option<f32>) -> Learner {
+    let mut cfg = TrainConfig::default();
+    cfg.run.algo = algo;
+    cfg.run.seed = 9;
+    cfg.off_policy.learning_starts = 100;
+    cfg.off_policy.batch_size = 32;
+    cfg.net.actor_hidden = vec![16];
+    cfg.net.critic_hidden = vec![16];
+    cfg.tqc.n_quantiles = 5;
+    cfg.ppo.n_steps = 100;
+    cfg.ppo.batch_size = 50;
+    cfg.ppo.n_epochs = 2;
+    if let Some(l) = physics {
+        cfg.physics.enabled = true;
+        cfg.physics.lambda = Some(l);
+        cfg.physics.pinn_hidden = vec![32];
+    }
+    let dims = EnvDims {
+        obs_dim: OBS,
+        action_dim: ACT,
+        max_episode_steps: 50,
+    };
+    Learner::new(&cfg, dims, Box::new(sparse))
+}
+
+fn episodes() -> Vec<Transition> {
+    let mut ts = records(200);
+    for (i, t) in ts.iter_mut().enumerate() {
+        t.episode = (i / 50) as u64;
+        t.step = (i % 50) as u32;
+        t.truncated = u8::from(i % 50 == 49);
+        for k in 0..ACT {
+            t.action[k] = wave(i * 5 + k, 0.77) as f32;
+        }
+        t.next_obs = t.obs;
+        t.next_achieved_goal = [t.obs[0], t.obs[1], t.obs[2]];
+        t.reward = -1.0;
+    }
+    ts
+}
+
+#[test]
+fn lambda_zero_is_the_baseline_bit_for_bit_and_lambda_changes_it() {
+    for algo in [AlgoName::Sac, AlgoName::Td3, AlgoName::Tqc, AlgoName::Ppo] {
+        let mut base = learner(algo, None);
+        let mut zero = learner(algo, Some(0.0));
+        let mut on = learner(algo, Some(0.5));
+        for t in episodes() {
+            base.ingest(&t).expect("valid");
+            zero.ingest(&t).expect("valid");
+            on.ingest(&t).expect("valid");
+        }
+        for _ in 0..3 {
+            base.train(u64::MAX);
+            zero.train(u64::MAX);
+            on.train(u64::MAX);
+        }
+        assert!(base.counters().updates > 0, "{algo}");
+        assert_eq!(base.policy_weights(), zero.policy_weights(), "{algo}: λ = 0 is the baseline");
+        assert_ne!(base.policy_weights(), on.policy_weights(), "{algo}: λ > 0 acts");
+        assert!(on.policy_weights().iter().all(|v| v.is_finite()), "{algo}");
+    }
+}

@@ -1,0 +1,106 @@
+//! What the Lagrangian residual means, on real annotated transitions of a
+//! torque-mode Fetch environment: with Φ replaced by the true forward
+//! dynamics q̈ = M⁻¹(A a + c − b), the residual r(s, a) vanishes for any
+//! action a (to f32 precision), while the observed acceleration of the
+//! simulator leaves the documented closure error; and FK/J of the learner's
+//! arm model (assets/fetch/arm.xml) match the environment's gripper.
+
+use burn::prelude::*;
+use nalgebra::{DMatrix, DVector};
+use piper_actor::env::control::ControlMode;
+use piper_actor::env::fetch::{EnvConfig, FetchEnv, Preset, ResetOverrides};
+use piper_actor::record::{Origin, record};
+use piper_learner::physics::FETCH_TORQUE_SCALE;
+use piper_learner::physics::data::physics_batch;
+use piper_learner::physics::residual::residual;
+use piper_protocol::transition::{DOF, MAX_ACTION, Transition};
+
+fn wave(i: usize, k: f64) -> f64 {
+    ((i as f64 + 1.0) * k).sin()
+}
+
+fn transitions(task: &str, control: ControlMode, n: usize) -> Vec<Transition> {
+    let cfg = EnvConfig {
+        task: task.parse().expect("task"),
+        control,
+        preset: Preset::Gymnasium,
+    };
+    let mut env = FetchEnv::new(&cfg).expect("env");
+    let mut obs = env.reset(3, &ResetOverrides::default()).expect("reset");
+    let a_dim = env.action_dim();
+    (0..n)
+        .map(|i| {
+            let action: Vec<f64> = (0..a_dim).map(|k| 0.8 * wave(i * 7 + k, 0.61)).collect();
+            let out = env.step(&action).expect("step");
+            let t = record(&obs, &action, &out, env.annotation(), Origin::default());
+            obs = out.obs;
+            t
+        })
+        .collect()
+}
+
+#[test]
+fn true_forward_dynamics_zero_the_residual_for_any_action() {
+    let ts = transitions("FetchPush-v4", ControlMode::Torque, 40);
+    let d = Device::flex();
+    let a_dim = DOF;
+    let p = physics_batch(&ts, a_dim, true, None, &d);
+    let inv: Vec<f32> = FETCH_TORQUE_SCALE.iter().map(|s| 1.0 / s).collect();
+    let inv = Tensor::<2>::from_data(TensorData::new(inv, [1, DOF]), &d);
+    let b = ts.len();
+    for trial in 0..3 {
+        // Any action, not the stored one.
+        let acts: Vec<f32> = (0..b * a_dim).map(|i| wave(i + 1000 * trial, 0.37) as f32).collect();
+        let mut qdd = Vec::with_capacity(b * DOF);
+        for (s, t) in ts.iter().enumerate() {
+            let m = DMatrix::from_fn(DOF, DOF, |r, c| f64::from(t.mass[r * DOF + c]));
+            let tau = DVector::from_fn(DOF, |r, _| {
+                f64::from(t.c[r])
+                    + (0..a_dim)
+                        .map(|k| f64::from(t.a[r * MAX_ACTION + k]) * f64::from(acts[s * a_dim + k]))
+                        .sum::<f64>()
+            });
+            let rhs = tau - DVector::from_fn(DOF, |r, _| f64::from(t.bias[r]));
+            let x = m.clone().lu().solve(&rhs).expect("M is invertible");
+            qdd.extend(x.iter().map(|&v| v as f32));
+        }
+        let qdd = Tensor::<2>::from_data(TensorData::new(qdd, [b, DOF]), &d);
+        let a = Tensor::<2>::from_data(TensorData::new(acts, [b, a_dim]), &d);
+        let r: Vec<f32> = residual(&p, qdd, a, &inv).into_data().iter::<f32>().collect();
+        let worst = r.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        assert!(worst < 1e-3, "true dynamics leave |r| = {worst} (torque-scaled)");
+    }
+    // The simulator's own acceleration, for contrast (the annotation's
+    // closure error over a 40 ms step).
+    let qdd_obs = p.qdd_obs.clone();
+    let stored: Vec<f32> = ts
+        .iter()
+        .flat_map(|t| t.action[..a_dim].to_vec())
+        .collect();
+    let a = Tensor::<2>::from_data(TensorData::new(stored, [b, a_dim]), &d);
+    let r_obs: Vec<f32> = residual(&p, qdd_obs, a, &inv).into_data().iter::<f32>().collect();
+    let rms = (r_obs.iter().map(|v| v * v).sum::<f32>() / r_obs.len() as f32).sqrt();
+    println!("torque-scaled residual RMS with q̈_obs: {rms:.4} (true dynamics: < 1e-3)");
+}
+
+#[test]
+fn the_learner_arm_model_reproduces_the_environment_gripper() {
+    let path = piper_actor::env::fetch::assets_dir().join("fetch").join("arm.xml");
+    let model = piper_oracle::load(&path).expect("arm.xml");
+    let site = model.site("robot0:grip").expect("grip site");
+    let mut data = piper_oracle::Data::new(&model);
+    for task in ["FetchReach-v4", "FetchPush-v4"] {
+        for t in transitions(task, ControlMode::Cartesian, 30) {
+            let q: Vec<f64> = t.q.iter().map(|&v| f64::from(v)).collect();
+            piper_oracle::kinematics::forward(&model, &mut data, &q).expect("fk");
+            let x = data.site_xpos[site];
+            for k in 0..3 {
+                // arm.xml fixes the base at the Push reset pose; Reach's
+                // locked torso sits 0.1 mm from it (negligible beside the
+                // 50 mm success radius the reach term works with).
+                let err = (x[k] - f64::from(t.obs[k])).abs();
+                assert!(err < 2e-4, "{task}: grip_pos[{k}] off by {err}");
+            }
+        }
+    }
+}
