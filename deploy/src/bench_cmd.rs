@@ -29,6 +29,8 @@ enum What {
     Learn(crate::bench_learn::LearnArgs),
     /// iceoryx2 transport: transitions/s (1 -> 1, P -> 1) and weights broadcast latency.
     Ipc(crate::bench_ipc::IpcArgs),
+    /// Whole system: env steps/s in-process and with 1, 2, 4 actor processes; learner idle fraction.
+    System(crate::bench_system::SystemArgs),
 }
 
 #[derive(clap::Args)]
@@ -85,6 +87,7 @@ pub fn run(args: &Args) -> Result<()> {
         What::Ipc(a) => crate::bench_ipc::run(a),
         What::Updates(a) => crate::bench_updates::run(a),
         What::Learn(a) => crate::bench_learn::run(a),
+        What::System(a) => crate::bench_system::run(a),
     }
 }
 

@@ -73,7 +73,11 @@ pub fn run(a: &LearnArgs) -> Result<()> {
             "piper bench learn: {} {}{} preset {}, 95 % within {} steps",
             a.task,
             a.algo,
-            if a.physics || a.lambda_phys.is_some() { " + PIPER physics" } else { "" },
+            if a.physics || a.lambda_phys.is_some() {
+                " + PIPER physics"
+            } else {
+                ""
+            },
             a.preset,
             a.within
         );
@@ -94,6 +98,10 @@ pub fn run(a: &LearnArgs) -> Result<()> {
             eval_every: None,
             out: None,
             resume: false,
+            actors: None,
+            run: None,
+            broadcast_every: 1,
+            prepare: false,
             inproc: true,
             physics: a.physics,
             lambda_phys: a.lambda_phys,

@@ -3,13 +3,25 @@
 mod bench_cmd;
 mod bench_ipc;
 mod bench_learn;
+mod bench_system;
 mod bench_updates;
+mod dist;
 mod env_cmd;
 mod oracle_cmd;
 mod train;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Whether this process logs JSON lines (`--log-json`); the launcher passes
+/// the flag on to the processes it starts.
+static LOG_JSON: AtomicBool = AtomicBool::new(false);
+
+/// Whether `--log-json` was given.
+pub fn log_json() -> bool {
+    LOG_JSON.load(Ordering::Relaxed)
+}
 
 /// PIPER — physics-informed reinforcement learning for robot manipulation.
 #[derive(Parser)]
@@ -34,16 +46,25 @@ enum Command {
     Train(train::Args),
     /// Benchmarks (environment steps/s, IPC transport).
     Bench(bench_cmd::Args),
+    /// The learner process of a distributed run (`piper train` starts it;
+    /// or start it by hand, see `piper train --prepare`).
+    Learner(dist::learner::LearnerArgs),
+    /// An actor process of a distributed run (`piper train` starts them;
+    /// or start them by hand, see `piper train --prepare`).
+    Actor(dist::actor::ActorArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    LOG_JSON.store(cli.log_json, Ordering::Relaxed);
     init_logging(cli.log_json);
     let result = match cli.command {
         Command::Oracle(args) => oracle_cmd::run(&args),
         Command::Env(args) => env_cmd::run(&args),
         Command::Bench(args) => bench_cmd::run(&args),
         Command::Train(args) => train::run(&args),
+        Command::Learner(args) => dist::learner::run(&args),
+        Command::Actor(args) => dist::actor::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

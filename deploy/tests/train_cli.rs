@@ -1,4 +1,4 @@
-//! `piper train` end to end (in-process): the run directory's files, exact
+//! `piper train --inproc` end to end: the run directory's files, exact
 //! resume from a checkpoint, and clear errors for bad configurations.
 
 use std::path::{Path, PathBuf};
@@ -13,6 +13,7 @@ fn tmp(name: &str) -> PathBuf {
 fn train(out: &Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec![
         "train",
+        "--inproc",
         "--task",
         "FetchReach-v4",
         "--algo",
@@ -43,7 +44,10 @@ fn metrics(dir: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join("metrics.csv")).expect("metrics.csv");
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    let wall = header.iter().position(|c| *c == "wall_s").expect("wall_s column");
+    let wall = header
+        .iter()
+        .position(|c| *c == "wall_s")
+        .expect("wall_s column");
     lines
         .map(|l| {
             let mut cells: Vec<&str> = l.split(',').collect();
@@ -72,7 +76,14 @@ fn resume_continues_exactly_where_the_checkpoint_left_off() {
         &std::fs::read_to_string(whole.join("summary.json")).expect("summary.json"),
     )
     .expect("json");
-    for key in ["steps_to_95", "final_success", "final_distance_mm", "wall_s", "env_steps", "updates"] {
+    for key in [
+        "steps_to_95",
+        "final_success",
+        "final_distance_mm",
+        "wall_s",
+        "env_steps",
+        "updates",
+    ] {
         assert!(summary.get(key).is_some(), "summary lacks {key}");
     }
     assert_eq!(summary["env_steps"], 2000);
@@ -97,7 +108,10 @@ fn bad_presets_and_flags_are_clear_errors() {
     let o = train(&dir.join("run"), &["--preset", &p]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("batch_sise") && err.contains("p.toml"), "{err}");
+    assert!(
+        err.contains("batch_sise") && err.contains("p.toml"),
+        "{err}"
+    );
     let o = Command::new(env!("CARGO_BIN_EXE_piper"))
         .args(["train", "--algo", "dqn"])
         .output()

@@ -16,14 +16,16 @@
 //!
 //! Off-policy learners keep the configured update-to-data ratio: the training
 //! thread ingests a transition only when no update is owed
-//! ([`piper_learner::learner::Learner::updates_due`]), the iceoryx2 thread
-//! hands it at most [`BACKLOG`] undigested transitions, and each actor's queue
-//! holds [`TRANSITION_QUEUE`] records; when all are full the actors block in
-//! `send` (lossless backpressure) until the learner catches up. The policy
-//! lag is therefore bounded by about `actors × TRANSITION_QUEUE + BACKLOG`
-//! transitions. While the learner evaluates or checkpoints, the iceoryx2
-//! thread drains without the bound so no actor waits out its backpressure
-//! timeout.
+//! ([`piper_learner::learner::Learner::updates_due`]). The iceoryx2 thread
+//! drains the transition queues only while fewer than [`BACKLOG`]
+//! transitions wait undigested, and then drains every queue completely
+//! (iceoryx2 serves the first connected publisher first, so partial drains
+//! would starve the other actors). Each actor's queue holds
+//! [`TRANSITION_QUEUE`] records; when it is full the actor blocks in `send`
+//! (lossless backpressure, up to [`BACKPRESSURE_TIMEOUT`], which also covers
+//! the learner's pauses for evaluations and checkpoints) until the learner
+//! catches up. The policy lag is therefore bounded by about
+//! `BACKLOG + actors × TRANSITION_QUEUE` transitions.
 
 pub mod actor;
 pub mod launcher;
@@ -42,21 +44,22 @@ use std::path::Path;
 use std::time::Duration;
 
 /// Records each actor's transition queue holds (per learner subscriber).
-pub const TRANSITION_QUEUE: usize = 64;
-/// Transitions the learner's iceoryx2 thread hands on before the training
-/// thread has digested them (outside evaluations and checkpoints).
-pub const BACKLOG: usize = 64;
+pub const TRANSITION_QUEUE: usize = 32;
+/// The learner's iceoryx2 thread drains the actors' queues only while
+/// fewer transitions than this wait for the training thread.
+pub const BACKLOG: usize = 32;
 /// How often the learner and every actor publish a heartbeat.
 pub const HEARTBEAT_EVERY: Duration = Duration::from_secs(1);
 /// How long an actor's transition send may block on a full queue before it
-/// gives the record up (a wedged or dead learner).
-pub const BACKPRESSURE_TIMEOUT: Duration = Duration::from_secs(5);
+/// gives the record up (a wedged or dead learner). Long enough for the
+/// learner's evaluations and checkpoints, during which it does not drain.
+pub const BACKPRESSURE_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// The iceoryx2 settings of every PIPER process of a distributed run.
 pub fn ipc_config() -> IpcConfig {
     IpcConfig {
         transition_buffer: TRANSITION_QUEUE,
-        notify_every: 16,
+        notify_every: 8,
         backpressure_timeout: BACKPRESSURE_TIMEOUT,
         ..IpcConfig::default()
     }
@@ -64,8 +67,7 @@ pub fn ipc_config() -> IpcConfig {
 
 /// Reads and checks a run's resolved `config.toml`.
 pub fn read_config(path: &Path) -> Result<TrainConfig> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("read {}", path.display()))?;
+    let text = std::fs::read_to_string(path).with_context(|| format!("read {}", path.display()))?;
     Ok(TrainConfig::from_toml(&text, &path.display().to_string())?)
 }
 

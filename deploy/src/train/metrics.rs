@@ -46,6 +46,14 @@ impl Means {
             .map(|(_, s, c)| s / *c as f64)
     }
 
+    /// Every name seen since the last reset with its mean, in first-seen order.
+    pub fn iter(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        self.sums
+            .iter()
+            .filter(|(_, _, c)| *c > 0)
+            .map(|(n, s, c)| (*n, s / *c as f64))
+    }
+
     /// Forgets everything.
     pub fn clear(&mut self) {
         self.sums.clear();
@@ -89,7 +97,8 @@ impl MetricsCsv {
         if !(append && exists) {
             let mut header: Vec<&str> = BASE_COLUMNS.to_vec();
             header.extend(&extra);
-            writeln!(file, "{}", header.join(",")).with_context(|| format!("write {}", path.display()))?;
+            writeln!(file, "{}", header.join(","))
+                .with_context(|| format!("write {}", path.display()))?;
         }
         Ok(MetricsCsv { file, extra, path })
     }
@@ -106,7 +115,12 @@ impl MetricsCsv {
             row.replay_size.to_string(),
         ];
         for name in &self.extra {
-            cells.push(means.mean(name).map(|v| format!("{v:.6e}")).unwrap_or_default());
+            cells.push(
+                means
+                    .mean(name)
+                    .map(|v| format!("{v:.6e}"))
+                    .unwrap_or_default(),
+            );
         }
         writeln!(self.file, "{}", cells.join(","))
             .and_then(|()| self.file.flush())
@@ -133,6 +147,43 @@ pub struct Summary {
     pub rejected: u64,
     /// Best success seen.
     pub best_success: f64,
+    /// Distributed runs: transport, policy lag and actor figures.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distributed: Option<DistSummary>,
+}
+
+/// The distributed part of `summary.json`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DistSummary {
+    /// Actor processes the learner was started for.
+    pub actors: usize,
+    /// Policy lag (learner version − the transition's version) over the
+    /// transitions ingested by this learner process: minimum.
+    pub policy_lag_min: u64,
+    /// Mean policy lag.
+    pub policy_lag_mean: f64,
+    /// Largest policy lag.
+    pub policy_lag_max: u64,
+    /// Malformed transitions dropped at the shared-memory boundary (whole run).
+    pub rejected_transport: u64,
+    /// Of which (this process): another layout version.
+    pub rejected_version: u64,
+    /// Of which (this process): wrong `obs_dim`/`action_dim`.
+    pub rejected_dimension: u64,
+    /// Of which (this process): NaN or infinite values.
+    pub rejected_non_finite: u64,
+    /// PPO: transitions of an older policy version, dropped.
+    pub stale_dropped: u64,
+    /// Transitions actors sent that reached no learner (as the actors reported them).
+    pub undelivered: u64,
+    /// Fraction of the training thread's time spent waiting for transitions.
+    pub learner_idle_fraction: f64,
+    /// Ingested transitions per second between the first and the last one.
+    pub ingest_steps_per_s: f64,
+    /// Why the run stopped early (signal, shutdown request), if it did.
+    pub interrupted: Option<String>,
+    /// Actor restarts by the launcher (filled in by `piper train`).
+    pub actor_restarts: Option<u64>,
 }
 
 impl Summary {

@@ -1,6 +1,8 @@
 //! `piper train`: resolve the configuration, prepare the run directory, and
-//! train (in-process today; the distributed launcher comes with the
-//! distributed issue).
+//! train: by default distributed (`piper learner` and `--actors N` `piper
+//! actor` processes over iceoryx2, launched and supervised by
+//! [`crate::dist::launcher`]), with `--inproc` in one process
+//! ([`inproc::InProcess`]).
 
 pub mod inproc;
 pub mod metrics;
@@ -46,6 +48,21 @@ pub struct Args {
     /// Continue the run in `--out` from its last checkpoint.
     #[arg(long)]
     pub resume: bool,
+    // Distributed mode (crate::dist), the default unless --inproc.
+    /// Actor processes (default: cores − 1, at least 1); ignored with --inproc.
+    #[arg(long)]
+    pub actors: Option<usize>,
+    /// iceoryx2 run name, `piper/<run>/…` (default: the run directory's name
+    /// and this process's id, unique per launch).
+    #[arg(long)]
+    pub run: Option<String>,
+    /// Off-policy: the learner broadcasts weights every this many updates.
+    #[arg(long, default_value_t = 1)]
+    pub broadcast_every: u64,
+    /// Only write the run directory and print the `piper learner` and
+    /// `piper actor` command lines to start the run by hand.
+    #[arg(long)]
+    pub prepare: bool,
     /// Train in one process (actor thread + learner).
     #[arg(long)]
     pub inproc: bool,
@@ -127,6 +144,9 @@ pub fn run(args: &Args) -> Result<()> {
     std::fs::create_dir_all(&out).with_context(|| format!("create {}", out.display()))?;
     let path = out.join("config.toml");
     std::fs::write(&path, cfg.to_toml()).with_context(|| format!("write {}", path.display()))?;
+    if !args.inproc {
+        return crate::dist::launcher::launch(args, &cfg, &out);
+    }
     tracing::info!(
         task = %cfg.run.task,
         algo = %cfg.run.algo,
