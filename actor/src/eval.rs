@@ -39,7 +39,10 @@ pub fn evaluate(
         ..EvalResult::default()
     };
     for k in 0..episodes {
-        let mut obs = env.reset(episode_seed(EVAL_SEED, 0, k as u64), &ResetOverrides::default())?;
+        let mut obs = env.reset(
+            episode_seed(EVAL_SEED, 0, k as u64),
+            &ResetOverrides::default(),
+        )?;
         loop {
             obs32.clear();
             obs32.extend(obs.observation.iter().map(|&v| v as f32));

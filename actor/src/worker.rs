@@ -167,7 +167,12 @@ impl ActorWorker {
                             *x = b as f32;
                         }
                     }
-                    p.explore(&self.input, &self.eps, self.cfg.action_noise, &mut self.action32)?;
+                    p.explore(
+                        &self.input,
+                        &self.eps,
+                        self.cfg.action_noise,
+                        &mut self.action32,
+                    )?;
                     for (a, &v) in self.actions[i].iter_mut().zip(&self.action32) {
                         *a = f64::from(v);
                     }

@@ -34,11 +34,17 @@ pub struct UpdatesArgs {
     /// JSON lines instead of the table.
     #[arg(long)]
     json: bool,
+    /// Also time PIPER (physics penalty + PINN step, default λ and PINN
+    /// [384, 384]) on the same configuration, alternating repeats with the
+    /// baseline, and report the overhead.
+    #[arg(long)]
+    physics: bool,
 }
 
 #[derive(Serialize)]
 struct Row {
     config: String,
+    physics: bool,
     algo: String,
     hidden: Vec<usize>,
     batch: usize,
@@ -70,7 +76,12 @@ fn setup(name: &str) -> Result<(TrainConfig, EnvDims)> {
         "tqc_reduced" => {
             // Whatever the FetchPush reduced preset says.
             let p = crate::train::preset::resolve("FetchPush-v4", AlgoName::Tqc, "reduced")?;
-            (AlgoName::Tqc, p.net.critic_hidden, p.off_policy.batch_size, push)
+            (
+                AlgoName::Tqc,
+                p.net.critic_hidden,
+                p.off_policy.batch_size,
+                push,
+            )
         }
         other => bail!("unknown config '{other}' (sac64, sac256, td3_64, tqc, tqc_reduced)"),
     };
@@ -90,7 +101,10 @@ fn fill(learner: &mut Learner, dims: EnvDims, n: usize) -> Result<()> {
         t.episode = (i / 50) as u64;
         t.step = (i % 50) as u32;
         t.truncated = u8::from(i % 50 == 49);
-        for v in t.obs[..dims.obs_dim].iter_mut().chain(&mut t.next_obs[..dims.obs_dim]) {
+        for v in t.obs[..dims.obs_dim]
+            .iter_mut()
+            .chain(&mut t.next_obs[..dims.obs_dim])
+        {
             *v = rng.random_range(-1.0..1.0);
         }
         for v in t.action[..dims.action_dim].iter_mut() {
@@ -117,7 +131,9 @@ fn sparse(a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]) {
 /// Runs `piper bench updates`.
 pub fn run(a: &UpdatesArgs) -> Result<()> {
     if !a.json {
-        println!("piper bench updates: ms per update (replay sample + HER + upload + update), 1 thread");
+        println!(
+            "piper bench updates: ms per update (replay sample + HER + upload + update), 1 thread"
+        );
         println!(
             "{:<12} {:>16} {:>6} {:>10} {:>10} {:>9} {:>10}",
             "config", "hidden", "batch", "median ms", "updates/s", "batch ms", "load"
@@ -125,63 +141,100 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
     }
     for name in &a.configs {
         let (cfg, dims) = setup(name)?;
-        let mut learner = Learner::new(&cfg, dims, Box::new(sparse));
-        fill(&mut learner, dims, 100_000)?;
-        let per = a
-            .updates
-            .unwrap_or(if cfg.run.algo == AlgoName::Tqc { 30 } else { 300 });
-        let load_before = load_average();
-        // Warm-up.
-        for _ in 0..per.div_ceil(10).max(3) {
-            learner.train(1);
-            fill(&mut learner, dims, 1)?;
+        let variants: Vec<bool> = if a.physics {
+            vec![false, true]
+        } else {
+            vec![false]
+        };
+        let mut learners = Vec::new();
+        for &phys in &variants {
+            let mut c = cfg.clone();
+            c.physics.enabled = phys;
+            c.run.task = if dims.obs_dim == 10 {
+                "FetchReach-v4"
+            } else {
+                "FetchPush-v4"
+            }
+            .into();
+            let mut l = Learner::new(&c, dims, Box::new(sparse));
+            if phys {
+                l.set_arm_model(crate::train::inproc::arm_model()?);
+            }
+            fill(&mut l, dims, 100_000)?;
+            learners.push((phys, l, Vec::new()));
         }
-        let mut ms = Vec::new();
+        let per = a.updates.unwrap_or(if cfg.run.algo == AlgoName::Tqc {
+            30
+        } else {
+            300
+        });
+        let load_before = load_average();
+        for (_, l, _) in learners.iter_mut() {
+            for _ in 0..per.div_ceil(10).max(3) {
+                l.train(1);
+                fill(l, dims, 1)?;
+            }
+        }
+        // Alternate the variants repeat by repeat (same machine load).
         for _ in 0..a.repeats.max(1) {
+            for (_, l, ms) in learners.iter_mut() {
+                let t0 = Instant::now();
+                for _ in 0..per {
+                    l.train(1);
+                    // One more transition makes the next update due (UTD 1).
+                    fill(l, dims, 1)?;
+                }
+                ms.push(t0.elapsed().as_secs_f64() * 1e3 / per as f64);
+            }
+        }
+        let load_after = load_average();
+        let mut base_median = None;
+        for (phys, l, ms) in learners.iter_mut() {
             let t0 = Instant::now();
             for _ in 0..per {
-                learner.train(1);
-                // One more transition makes the next update due (UTD 1).
-                fill(&mut learner, dims, 1)?;
+                let b = l.draw_batch();
+                std::hint::black_box(&b);
             }
-            ms.push(t0.elapsed().as_secs_f64() * 1e3 / per as f64);
-        }
-        let t0 = Instant::now();
-        for _ in 0..per {
-            let b = learner.draw_batch();
-            std::hint::black_box(&b);
-        }
-        let batch_ms = t0.elapsed().as_secs_f64() * 1e3 / per as f64;
-        let mut sorted = ms.clone();
-        sorted.sort_by(f64::total_cmp);
-        let median = sorted[sorted.len() / 2];
-        let row = Row {
-            config: name.clone(),
-            algo: cfg.run.algo.to_string(),
-            hidden: cfg.net.actor_hidden.clone(),
-            batch: cfg.off_policy.batch_size,
-            input_dim: dims.obs_dim + 3,
-            ms_per_update: ms,
-            median_ms: median,
-            updates_per_s: 1e3 / median,
-            batch_ms,
-            load_before,
-            load_after: load_average(),
-        };
-        if a.json {
-            println!("{}", serde_json::to_string(&row)?);
-        } else {
-            println!(
-                "{:<12} {:>16} {:>6} {:>10.2} {:>10.1} {:>9.3} {:>4.1}->{:<4.1}",
-                row.config,
-                format!("{:?}", row.hidden),
-                row.batch,
-                row.median_ms,
-                row.updates_per_s,
-                row.batch_ms,
-                row.load_before[0],
-                row.load_after[0]
-            );
+            let batch_ms = t0.elapsed().as_secs_f64() * 1e3 / per as f64;
+            let mut sorted = ms.clone();
+            sorted.sort_by(f64::total_cmp);
+            let median = sorted[sorted.len() / 2];
+            let overhead = base_median.map(|b: f64| 100.0 * (median - b) / b);
+            if !*phys {
+                base_median = Some(median);
+            }
+            let row = Row {
+                config: name.clone(),
+                physics: *phys,
+                algo: cfg.run.algo.to_string(),
+                hidden: cfg.net.actor_hidden.clone(),
+                batch: cfg.off_policy.batch_size,
+                input_dim: dims.obs_dim + 3,
+                ms_per_update: ms.clone(),
+                median_ms: median,
+                updates_per_s: 1e3 / median,
+                batch_ms,
+                load_before,
+                load_after,
+            };
+            if a.json {
+                println!("{}", serde_json::to_string(&row)?);
+            } else {
+                println!(
+                    "{:<12} {:>16} {:>6} {:>10.2} {:>10.1} {:>9.3} {:>4.1}->{:<4.1} {}",
+                    format!("{}{}", row.config, if *phys { "+piper" } else { "" }),
+                    format!("{:?}", row.hidden),
+                    row.batch,
+                    row.median_ms,
+                    row.updates_per_s,
+                    row.batch_ms,
+                    row.load_before[0],
+                    row.load_after[0],
+                    overhead
+                        .map(|o| format!("overhead {o:+.1} %"))
+                        .unwrap_or_default()
+                );
+            }
         }
     }
     Ok(())

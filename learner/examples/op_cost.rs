@@ -15,7 +15,10 @@ fn time(name: &str, n: usize, mut f: impl FnMut()) {
     for _ in 0..n {
         f();
     }
-    println!("{name:<40} {:>8.1} µs", t.elapsed().as_secs_f64() * 1e6 / n as f64);
+    println!(
+        "{name:<40} {:>8.1} µs",
+        t.elapsed().as_secs_f64() * 1e6 / n as f64
+    );
 }
 
 fn main() {
@@ -35,11 +38,21 @@ fn main() {
         std::hint::black_box(crit.forward(x.clone(), a.clone()));
     });
     time("twin critic fwd+bwd", 1000, || {
-        let l = crit.forward(x.clone(), a.clone()).into_iter().map(|q| q.square().mean()).reduce(|s, l| s + l).expect("2");
+        let l = crit
+            .forward(x.clone(), a.clone())
+            .into_iter()
+            .map(|q| q.square().mean())
+            .reduce(|s, l| s + l)
+            .expect("2");
         std::hint::black_box(GradientsParams::from_grads(l.backward(), &crit));
     });
     time("twin critic fwd+bwd+adam", 1000, || {
-        let l = crit_m.forward(x.clone(), a.clone()).into_iter().map(|q| q.square().mean()).reduce(|s, l| s + l).expect("2");
+        let l = crit_m
+            .forward(x.clone(), a.clone())
+            .into_iter()
+            .map(|q| q.square().mean())
+            .reduce(|s, l| s + l)
+            .expect("2");
         let g = GradientsParams::from_grads(l.backward(), &crit_m);
         crit_m = opt.step(1e-3, crit_m.clone(), g);
     });

@@ -38,12 +38,17 @@ fn main() {
             }
             clock = Instant::now();
         };
-        let (a_pi, logp) = nets.actor.sample_squashed(x.clone(), normal(&mut rng, b, 4, &d));
+        let (a_pi, logp) = nets
+            .actor
+            .sample_squashed(x.clone(), normal(&mut rng, b, 4, &d));
         lap(0, &mut t);
         let alpha = ent.alpha();
         ent.update(logp.clone().inner());
         lap(1, &mut t);
-        let (an, lpn) = nets.actor.valid().sample_squashed(nx.clone(), normal(&mut rng, b, 4, &d));
+        let (an, lpn) = nets
+            .actor
+            .valid()
+            .sample_squashed(nx.clone(), normal(&mut rng, b, 4, &d));
         let qn = nets.target.min(nx.clone(), an).expect("2");
         let y = r.clone() + (qn - lpn.mul_scalar(alpha)).mul_scalar(0.95);
         lap(2, &mut t);

@@ -42,9 +42,13 @@ impl AlgoName {
     /// The per-update values an algorithm reports (the metrics columns).
     pub fn loss_names(self) -> &'static [&'static str] {
         match self {
-            AlgoName::Sac | AlgoName::Tqc => {
-                &["critic_loss", "actor_loss", "alpha", "alpha_loss", "entropy"]
-            }
+            AlgoName::Sac | AlgoName::Tqc => &[
+                "critic_loss",
+                "actor_loss",
+                "alpha",
+                "alpha_loss",
+                "entropy",
+            ],
             AlgoName::Td3 => &["critic_loss", "actor_loss"],
             AlgoName::Ppo => &[
                 "policy_loss",
@@ -268,7 +272,7 @@ impl TrainConfig {
         if !(0.0..=1.0).contains(&self.net.gamma) {
             return bad("net.gamma", "must be in [0, 1]");
         }
-        if !(self.net.learning_rate > 0.0) {
+        if self.net.learning_rate.is_nan() || self.net.learning_rate <= 0.0 {
             return bad("net.learning_rate", "must be positive");
         }
         if self.net.actor_hidden.len() > 4 || self.net.critic_hidden.len() > 4 {
@@ -302,10 +306,13 @@ mod tests {
 
     #[test]
     fn unknown_keys_are_errors_naming_the_key() {
-        let err = TrainConfig::from_toml("[net]\nlearnig_rate = 1e-3\n", "x.toml")
-            .expect_err("typo");
+        let err =
+            TrainConfig::from_toml("[net]\nlearnig_rate = 1e-3\n", "x.toml").expect_err("typo");
         let msg = err.to_string();
-        assert!(msg.contains("x.toml") && msg.contains("learnig_rate"), "{msg}");
+        assert!(
+            msg.contains("x.toml") && msg.contains("learnig_rate"),
+            "{msg}"
+        );
         let err = TrainConfig::from_toml("[nett]\n", "y.toml").expect_err("table");
         assert!(err.to_string().contains("nett"), "{err}");
     }

@@ -18,9 +18,9 @@ use crate::batch::{InputNorm, TensorBatch, tensor_batch};
 use crate::config::{AlgoName, TrainConfig};
 use crate::nets::params::flat_params;
 use crate::noise::LearnerRng;
+use crate::normalize::RunningNorm;
 use crate::physics::data::{ArmModel, physics_batch};
 use crate::physics::{Physics, TaskFamily};
-use crate::normalize::RunningNorm;
 use crate::replay::{Batch, Replay, ReplayConfig, RewardFn};
 use burn::prelude::*;
 use piper_protocol::policy::{PolicyKind, PolicySpec, policy_input};
@@ -291,7 +291,9 @@ impl Learner {
                     let mut segments = Vec::new();
                     let mut start = 0;
                     for i in 1..=roll.len() {
-                        if i == roll.len() || (roll[i].actor, roll[i].env) != (roll[i - 1].actor, roll[i - 1].env) {
+                        if i == roll.len()
+                            || (roll[i].actor, roll[i].env) != (roll[i - 1].actor, roll[i - 1].env)
+                        {
                             segments.push(start..i);
                             start = i;
                         }
@@ -443,11 +445,17 @@ impl Learner {
             p.save(dir)?;
         }
         let path = dir.join("replay.bin");
-        self.replay.save(&path).map_err(|e| CheckpointError::new(&path, e))?;
+        self.replay
+            .save(&path)
+            .map_err(|e| CheckpointError::new(&path, e))?;
         // The policy as actors see it (little-endian f32), for inspection and
         // for comparing runs bit for bit (burnpack files carry parameter ids).
         let path = dir.join("policy.f32");
-        let bytes: Vec<u8> = self.policy_weights().iter().flat_map(|v| v.to_le_bytes()).collect();
+        let bytes: Vec<u8> = self
+            .policy_weights()
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
         std::fs::write(&path, bytes).map_err(|e| CheckpointError::new(&path, e))?;
         let state = State {
             counters: self.counters.clone(),
@@ -478,10 +486,13 @@ impl Learner {
             p.load(dir)?;
         }
         let path = dir.join("replay.bin");
-        self.replay.load(&path).map_err(|e| CheckpointError::new(&path, e))?;
+        self.replay
+            .load(&path)
+            .map_err(|e| CheckpointError::new(&path, e))?;
         let path = dir.join("learner.json");
         let text = std::fs::read_to_string(&path).map_err(|e| CheckpointError::new(&path, e))?;
-        let state: State = serde_json::from_str(&text).map_err(|e| CheckpointError::new(&path, e))?;
+        let state: State =
+            serde_json::from_str(&text).map_err(|e| CheckpointError::new(&path, e))?;
         self.counters = state.counters;
         self.norm = state.norm;
         self.rng = state.rng;

@@ -16,6 +16,6 @@ pub mod config;
 pub mod learner;
 pub mod nets;
 pub mod noise;
-pub mod physics;
 pub mod normalize;
+pub mod physics;
 pub mod replay;

@@ -160,10 +160,15 @@ impl Replay {
         };
         let (m, episodes) = (r.word()?, r.word()?);
         if m != self.config.max_len || episodes != self.lengths.len() {
-            return Err(bad_data(path, "written with another capacity or episode length"));
+            return Err(bad_data(
+                path,
+                "written with another capacity or episode length",
+            ));
         }
         let (head, stored, filled) = (r.word()?, r.word()?, r.word()?);
-        let lengths = (0..episodes).map(|_| r.word()).collect::<Result<Vec<_>, _>>()?;
+        let lengths = (0..episodes)
+            .map(|_| r.word())
+            .collect::<Result<Vec<_>, _>>()?;
         if head >= episodes || filled > episodes || lengths.iter().any(|&l| l > m) {
             return Err(bad_data(path, "inconsistent header"));
         }

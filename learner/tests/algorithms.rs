@@ -33,14 +33,21 @@ fn quantile_huber_loss_matches_a_host_reference() {
     let (b, m, t) = (2, 3, 4);
     let cur: Vec<f32> = (0..b * m).map(|i| (i as f32 * 0.7).sin() * 2.0).collect();
     let tgt: Vec<f32> = (0..b * t).map(|i| (i as f32 * 1.3).cos() * 1.5).collect();
-    let got = scalar(quantile_huber_loss(mat(b, m, cur.clone()), mat(b, t, tgt.clone())));
+    let got = scalar(quantile_huber_loss(
+        mat(b, m, cur.clone()),
+        mat(b, t, tgt.clone()),
+    ));
     let mut want = 0.0f64;
     for bi in 0..b {
         for j in 0..m {
             let tau = (j as f64 + 0.5) / m as f64;
             for i in 0..t {
                 let u = f64::from(tgt[bi * t + i] - cur[bi * m + j]);
-                let rho = if u.abs() <= 1.0 { 0.5 * u * u } else { u.abs() - 0.5 };
+                let rho = if u.abs() <= 1.0 {
+                    0.5 * u * u
+                } else {
+                    u.abs() - 0.5
+                };
                 want += (tau - f64::from(u8::from(u < 0.0))).abs() * rho;
             }
         }
@@ -98,7 +105,11 @@ fn squashed_gaussian_log_prob_matches_the_change_of_variables() {
             let log_n = -0.5 * e[r * 2 + k].powi(2) - ls - 0.5 * (2.0 * std::f64::consts::PI).ln();
             want += log_n - (1.0 - u.tanh().powi(2)).ln();
         }
-        assert!((f64::from(logp[r]) - want).abs() < 1e-4, "{} vs {want}", logp[r]);
+        assert!(
+            (f64::from(logp[r]) - want).abs() < 1e-4,
+            "{} vs {want}",
+            logp[r]
+        );
     }
 }
 
@@ -177,7 +188,11 @@ fn every_algorithm_updates_finitely_and_resumes_exactly() {
         l.save(&dir).expect("save");
         let mut back = learner(algo);
         back.load(&dir).expect("load");
-        assert_eq!(back.policy_weights(), l.policy_weights(), "{algo}: restored");
+        assert_eq!(
+            back.policy_weights(),
+            l.policy_weights(),
+            "{algo}: restored"
+        );
         assert_eq!(back.counters(), l.counters());
         // PPO only trains on its current version.
         let version = l.policy_version();
@@ -194,7 +209,11 @@ fn every_algorithm_updates_finitely_and_resumes_exactly() {
         }
         l.train(u64::MAX).expect("trained");
         back.train(u64::MAX).expect("trained");
-        assert_eq!(back.policy_weights(), l.policy_weights(), "{algo}: same next update");
+        assert_eq!(
+            back.policy_weights(),
+            l.policy_weights(),
+            "{algo}: same next update"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
@@ -213,7 +232,10 @@ fn bad_transitions_are_rejected_counted_and_never_stored() {
     }
     assert_eq!(rejected, 2);
     let c = l.counters();
-    assert_eq!((c.rejected_nonfinite, c.rejected_layout, c.transitions), (1, 1, 48));
+    assert_eq!(
+        (c.rejected_nonfinite, c.rejected_layout, c.transitions),
+        (1, 1, 48)
+    );
     // Nothing non-finite reached the normaliser.
     assert!(l.policy_weights().iter().all(|v| v.is_finite()));
 }

@@ -71,9 +71,15 @@ fn batch(ts: &[Transition], d: &Device) -> TensorBatch {
 }
 
 fn linear(flat: &[f32], off: &mut usize, din: usize, dout: usize) -> (Vec<f64>, Vec<f64>) {
-    let w: Vec<f64> = flat[*off..*off + din * dout].iter().map(|&v| f64::from(v)).collect();
+    let w: Vec<f64> = flat[*off..*off + din * dout]
+        .iter()
+        .map(|&v| f64::from(v))
+        .collect();
     *off += din * dout;
-    let b: Vec<f64> = flat[*off..*off + dout].iter().map(|&v| f64::from(v)).collect();
+    let b: Vec<f64> = flat[*off..*off + dout]
+        .iter()
+        .map(|&v| f64::from(v))
+        .collect();
     *off += dout;
     (w, b)
 }
@@ -116,7 +122,12 @@ impl Reference {
             .chain(a.iter().copied())
             .collect();
         let phi: Vec<f64> = (0..DOF)
-            .map(|j| self.pb[j] + (0..OBS + ACT).map(|i| inp[i] * self.pw[i * DOF + j]).sum::<f64>())
+            .map(|j| {
+                self.pb[j]
+                    + (0..OBS + ACT)
+                        .map(|i| inp[i] * self.pw[i * DOF + j])
+                        .sum::<f64>()
+            })
             .collect();
         let m = |r: usize, c: usize| f64::from(t.mass[r * DOF + c]);
         let am = |r: usize, c: usize| f64::from(t.a[r * MAX_ACTION + c]);
@@ -128,7 +139,9 @@ impl Reference {
             r[j] = (mq + f64::from(t.bias[j]) - tau) / self.scale[j];
             for (col, d) in dr[j].iter_mut().enumerate() {
                 // ∂Φ_k/∂a_col = P[OBS + col, k]
-                let m_dphi: f64 = (0..DOF).map(|k| m(j, k) * self.pw[(OBS + col) * DOF + k]).sum();
+                let m_dphi: f64 = (0..DOF)
+                    .map(|k| m(j, k) * self.pw[(OBS + col) * DOF + k])
+                    .sum();
                 *d = (m_dphi - am(j, col)) / self.scale[j];
             }
         }
@@ -229,7 +242,10 @@ fn physics_gradient_equals_finite_differences_and_the_closed_form() {
         ts,
     };
     let l_ref = reference.loss(&theta);
-    assert!((value - l_ref).abs() <= 1e-4 * l_ref.abs(), "loss {value} vs {l_ref}");
+    assert!(
+        (value - l_ref).abs() <= 1e-4 * l_ref.abs(),
+        "loss {value} vs {l_ref}"
+    );
     let closed = reference.closed_form(&theta);
     let h = 1e-5;
     let mut worst_fd = 0.0f64;
@@ -244,7 +260,10 @@ fn physics_gradient_equals_finite_differences_and_the_closed_form() {
         let fd = (lp - lm) / (2.0 * h);
         worst_fd = worst_fd.max((autodiff[i] - fd).abs() / gmax);
         worst_closed = worst_closed.max((autodiff[i] - closed[i]).abs() / gmax);
-        assert!((fd - closed[i]).abs() <= 1e-6 * gmax, "fd vs closed form at {i}");
+        assert!(
+            (fd - closed[i]).abs() <= 1e-6 * gmax,
+            "fd vs closed form at {i}"
+        );
     }
     println!(
         "gradient check: {} parameters, max |autodiff − FD| / max|g| = {worst_fd:.2e}, \
@@ -319,8 +338,16 @@ fn lambda_zero_is_the_baseline_bit_for_bit_and_lambda_changes_it() {
             on.train(u64::MAX);
         }
         assert!(base.counters().updates > 0, "{algo}");
-        assert_eq!(base.policy_weights(), zero.policy_weights(), "{algo}: λ = 0 is the baseline");
-        assert_ne!(base.policy_weights(), on.policy_weights(), "{algo}: λ > 0 acts");
+        assert_eq!(
+            base.policy_weights(),
+            zero.policy_weights(),
+            "{algo}: λ = 0 is the baseline"
+        );
+        assert_ne!(
+            base.policy_weights(),
+            on.policy_weights(),
+            "{algo}: λ > 0 acts"
+        );
         assert!(on.policy_weights().iter().all(|v| v.is_finite()), "{algo}");
     }
 }

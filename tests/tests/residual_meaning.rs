@@ -50,14 +50,18 @@ fn true_forward_dynamics_zero_the_residual_for_any_action() {
     let b = ts.len();
     for trial in 0..3 {
         // Any action, not the stored one.
-        let acts: Vec<f32> = (0..b * a_dim).map(|i| wave(i + 1000 * trial, 0.37) as f32).collect();
+        let acts: Vec<f32> = (0..b * a_dim)
+            .map(|i| wave(i + 1000 * trial, 0.37) as f32)
+            .collect();
         let mut qdd = Vec::with_capacity(b * DOF);
         for (s, t) in ts.iter().enumerate() {
             let m = DMatrix::from_fn(DOF, DOF, |r, c| f64::from(t.mass[r * DOF + c]));
             let tau = DVector::from_fn(DOF, |r, _| {
                 f64::from(t.c[r])
                     + (0..a_dim)
-                        .map(|k| f64::from(t.a[r * MAX_ACTION + k]) * f64::from(acts[s * a_dim + k]))
+                        .map(|k| {
+                            f64::from(t.a[r * MAX_ACTION + k]) * f64::from(acts[s * a_dim + k])
+                        })
                         .sum::<f64>()
             });
             let rhs = tau - DVector::from_fn(DOF, |r, _| f64::from(t.bias[r]));
@@ -66,26 +70,34 @@ fn true_forward_dynamics_zero_the_residual_for_any_action() {
         }
         let qdd = Tensor::<2>::from_data(TensorData::new(qdd, [b, DOF]), &d);
         let a = Tensor::<2>::from_data(TensorData::new(acts, [b, a_dim]), &d);
-        let r: Vec<f32> = residual(&p, qdd, a, &inv).into_data().iter::<f32>().collect();
+        let r: Vec<f32> = residual(&p, qdd, a, &inv)
+            .into_data()
+            .iter::<f32>()
+            .collect();
         let worst = r.iter().fold(0.0f32, |m, v| m.max(v.abs()));
-        assert!(worst < 1e-3, "true dynamics leave |r| = {worst} (torque-scaled)");
+        assert!(
+            worst < 1e-3,
+            "true dynamics leave |r| = {worst} (torque-scaled)"
+        );
     }
     // The simulator's own acceleration, for contrast (the annotation's
     // closure error over a 40 ms step).
     let qdd_obs = p.qdd_obs.clone();
-    let stored: Vec<f32> = ts
-        .iter()
-        .flat_map(|t| t.action[..a_dim].to_vec())
-        .collect();
+    let stored: Vec<f32> = ts.iter().flat_map(|t| t.action[..a_dim].to_vec()).collect();
     let a = Tensor::<2>::from_data(TensorData::new(stored, [b, a_dim]), &d);
-    let r_obs: Vec<f32> = residual(&p, qdd_obs, a, &inv).into_data().iter::<f32>().collect();
+    let r_obs: Vec<f32> = residual(&p, qdd_obs, a, &inv)
+        .into_data()
+        .iter::<f32>()
+        .collect();
     let rms = (r_obs.iter().map(|v| v * v).sum::<f32>() / r_obs.len() as f32).sqrt();
     println!("torque-scaled residual RMS with q̈_obs: {rms:.4} (true dynamics: < 1e-3)");
 }
 
 #[test]
 fn the_learner_arm_model_reproduces_the_environment_gripper() {
-    let path = piper_actor::env::fetch::assets_dir().join("fetch").join("arm.xml");
+    let path = piper_actor::env::fetch::assets_dir()
+        .join("fetch")
+        .join("arm.xml");
     let model = piper_oracle::load(&path).expect("arm.xml");
     let site = model.site("robot0:grip").expect("grip site");
     let mut data = piper_oracle::Data::new(&model);

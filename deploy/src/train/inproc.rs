@@ -73,7 +73,9 @@ pub fn new_learner(cfg: &TrainConfig, env: &EnvConfig) -> Result<(Learner, EnvDi
 /// The 9-dof arm model the physics module evaluates J and FK with
 /// (`assets/fetch/arm.xml`: the arm fixed at the tasks' base pose).
 pub fn arm_model() -> Result<ArmModel> {
-    let path = piper_actor::env::fetch::assets_dir().join("fetch").join("arm.xml");
+    let path = piper_actor::env::fetch::assets_dir()
+        .join("fetch")
+        .join("arm.xml");
     let model = piper_oracle::load(&path).with_context(|| format!("load {}", path.display()))?;
     let grip_site = model
         .site("robot0:grip")
@@ -204,7 +206,8 @@ impl InProcess {
             let path = ckpt.join("trainer.json");
             let text = std::fs::read_to_string(&path)
                 .with_context(|| format!("read {}", path.display()))?;
-            state = serde_json::from_str(&text).with_context(|| format!("parse {}", path.display()))?;
+            state =
+                serde_json::from_str(&text).with_context(|| format!("parse {}", path.display()))?;
         }
         let (tx, arx) = mpsc::channel();
         let (atx, rx) = mpsc::channel();
@@ -297,7 +300,10 @@ impl InProcess {
         let due = self.learner.updates_due();
         if let Some(mut l) = self.learner.train(due) {
             // λ·L_phys relative to the RL actor loss.
-            if let (Some(p), Some(a)) = (l.get("lambda_l_phys"), l.get("actor_loss").or(l.get("policy_loss"))) {
+            if let (Some(p), Some(a)) = (
+                l.get("lambda_l_phys"),
+                l.get("actor_loss").or(l.get("policy_loss")),
+            ) {
                 l.push("phys_ratio", p / a.abs().max(1e-12));
             }
             self.means.add(&l.0);
@@ -307,7 +313,11 @@ impl InProcess {
     /// The current policy's deterministic evaluation.
     pub fn evaluate(&mut self) -> Result<EvalResult> {
         let mut policy = Policy::new(self.spec.clone(), self.learner.policy_weights())?;
-        Ok(evaluate(&mut self.eval_env, &mut policy, self.cfg.run.eval_episodes)?)
+        Ok(evaluate(
+            &mut self.eval_env,
+            &mut policy,
+            self.cfg.run.eval_episodes,
+        )?)
     }
 
     fn wall(&self) -> f64 {
@@ -318,7 +328,10 @@ impl InProcess {
         let eval = self.evaluate()?;
         let c = self.learner.counters().clone();
         self.means.add(&[
-            ("rejected", (c.rejected_layout + c.rejected_nonfinite) as f32),
+            (
+                "rejected",
+                (c.rejected_layout + c.rejected_nonfinite) as f32,
+            ),
             ("policy_version", c.policy_version as f32),
         ]);
         let row = Row {
@@ -330,8 +343,14 @@ impl InProcess {
         };
         self.metrics.write(&row, &self.means)?;
         self.state.summary.observe(self.state.env_steps, &eval);
-        let episodes = self.stats.episodes.saturating_sub(self.stats_at_eval.episodes);
-        let successes = self.stats.successes.saturating_sub(self.stats_at_eval.successes);
+        let episodes = self
+            .stats
+            .episodes
+            .saturating_sub(self.stats_at_eval.episodes);
+        let successes = self
+            .stats
+            .successes
+            .saturating_sub(self.stats_at_eval.successes);
         let train_success = successes as f64 / episodes.max(1) as f64;
         self.stats_at_eval = self.stats.clone();
         let pct = 100.0 * self.state.env_steps as f64 / self.cfg.run.steps.max(1) as f64;
@@ -343,7 +362,11 @@ impl InProcess {
             final_distance_mm = format!("{:.1}", eval.final_distance_mm),
             train_success = format!("{:.3}", train_success),
             critic_loss = self.means.mean("critic_loss").map(|v| format!("{v:.4}")),
-            actor_loss = self.means.mean("actor_loss").or(self.means.mean("policy_loss")).map(|v| format!("{v:.4}")),
+            actor_loss = self
+                .means
+                .mean("actor_loss")
+                .or(self.means.mean("policy_loss"))
+                .map(|v| format!("{v:.4}")),
             r_norm = self.means.mean("r_norm").map(|v| format!("{v:.4}")),
             lambda_l_phys = self.means.mean("lambda_l_phys").map(|v| format!("{v:.3e}")),
             pinn_loss = self.means.mean("pinn_loss").map(|v| format!("{v:.4}")),
@@ -386,7 +409,9 @@ impl InProcess {
     /// Runs until `run.steps` transitions (or `stop_at`, for tests) and
     /// writes the summary.
     pub fn run(&mut self, stop_at: Option<u64>) -> Result<Summary> {
-        let total = stop_at.unwrap_or(self.cfg.run.steps).min(self.cfg.run.steps);
+        let total = stop_at
+            .unwrap_or(self.cfg.run.steps)
+            .min(self.cfg.run.steps);
         let on_policy = self.learner.on_policy();
         if self.state.env_steps == 0 {
             self.eval_and_log()?;

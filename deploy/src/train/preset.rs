@@ -21,7 +21,9 @@ fn preset_file(task: &str) -> Result<(&'static str, &'static str)> {
         "fetchpush" => ("presets/push.toml", PUSH),
         "fetchslide" => ("presets/slide.toml", SLIDE),
         "fetchpickandplace" => ("presets/pick_and_place.toml", PICK_AND_PLACE),
-        _ => bail!("no presets for task '{task}' (FetchReach, FetchPush, FetchSlide, FetchPickAndPlace)"),
+        _ => bail!(
+            "no presets for task '{task}' (FetchReach, FetchPush, FetchSlide, FetchPickAndPlace)"
+        ),
     })
 }
 
@@ -58,10 +60,10 @@ pub fn resolve(task: &str, algo: AlgoName, preset: &str) -> Result<TrainConfig> 
         }
         path => {
             let p = Path::new(path);
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| anyhow!("--preset {path}: not zoo, reduced or a readable file ({e})"))?;
-            let user: toml::Table =
-                toml::from_str(&text).map_err(|e| anyhow!("{path}: {e}"))?;
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                anyhow!("--preset {path}: not zoo, reduced or a readable file ({e})")
+            })?;
+            let user: toml::Table = toml::from_str(&text).map_err(|e| anyhow!("{path}: {e}"))?;
             merge(&mut merged, user);
         }
     }
@@ -74,7 +76,11 @@ pub fn resolve(task: &str, algo: AlgoName, preset: &str) -> Result<TrainConfig> 
     merged.insert("run".into(), toml::Value::Table(run));
     let text = toml::to_string(&merged).context("preset")?;
     let source = if matches!(preset, "zoo" | "reduced") {
-        format!("{file} [{}{}]", algo.name(), if preset == "reduced" { "-reduced" } else { "" })
+        format!(
+            "{file} [{}{}]",
+            algo.name(),
+            if preset == "reduced" { "-reduced" } else { "" }
+        )
     } else {
         preset.to_string()
     };
@@ -87,7 +93,12 @@ mod tests {
 
     #[test]
     fn every_embedded_preset_parses() {
-        for task in ["FetchReach-v4", "FetchPush-v4", "FetchSlide-v4", "FetchPickAndPlace-v4"] {
+        for task in [
+            "FetchReach-v4",
+            "FetchPush-v4",
+            "FetchSlide-v4",
+            "FetchPickAndPlace-v4",
+        ] {
             for algo in [AlgoName::Sac, AlgoName::Td3, AlgoName::Tqc, AlgoName::Ppo] {
                 for preset in ["zoo", "reduced"] {
                     let c = resolve(task, algo, preset).expect("parses");

@@ -79,8 +79,12 @@ impl Losses {
 /// its telemetry to `out`.
 pub trait ActorPenalty {
     /// The penalty for `action` `[B, A]` of `batch`, or `None` if it is off.
-    fn penalty(&self, batch: &TensorBatch, action: Tensor<2>, out: &mut Losses)
-    -> Option<Tensor<1>>;
+    fn penalty(
+        &self,
+        batch: &TensorBatch,
+        action: Tensor<2>,
+        out: &mut Losses,
+    ) -> Option<Tensor<1>>;
 }
 
 /// One gradient update of an off-policy algorithm.

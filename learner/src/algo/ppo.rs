@@ -144,7 +144,8 @@ pub fn clip_grad_norm<M: Module>(grads: &mut GradientsParams, module: &M, max_no
     impl ModuleVisitor for Scale<'_> {
         fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
             if let Some(g) = self.grads.remove::<D>(param.id) {
-                self.grads.register::<D>(param.id, g.mul_scalar(self.factor));
+                self.grads
+                    .register::<D>(param.id, g.mul_scalar(self.factor));
             }
         }
     }
@@ -205,12 +206,19 @@ impl Ppo {
     /// Values, old log-probabilities and GAE of a rollout. `segments` are
     /// index ranges of `batch`, one per environment, each in time order;
     /// `episode_end[i]` says the episode ended after sample i.
-    fn prepare(&self, batch: TensorBatch, segments: &[std::ops::Range<usize>], episode_end: &[bool]) -> Prepared {
+    fn prepare(
+        &self,
+        batch: TensorBatch,
+        segments: &[std::ops::Range<usize>],
+        episode_end: &[bool],
+    ) -> Prepared {
         let nets = self.nets.valid();
         let host = |t: Tensor<2>| -> Vec<f32> { t.into_data().iter::<f32>().collect() };
         let v = host(nets.value.forward(batch.x.clone()));
         let v_next = host(nets.value.forward(batch.next_x.clone()));
-        let (logp, _) = nets.policy.gaussian_log_prob(batch.x.clone(), batch.action.clone());
+        let (logp, _) = nets
+            .policy
+            .gaussian_log_prob(batch.x.clone(), batch.action.clone());
         let logp_old = host(logp);
         let r = host(batch.reward.clone());
         let nd = host(batch.not_done.clone());
@@ -265,7 +273,10 @@ impl Ppo {
             }
             for chunk in order.chunks(mb) {
                 let idx = Tensor::<1, Int>::from_data(
-                    TensorData::new(chunk.iter().map(|&i| i as i32).collect::<Vec<_>>(), [chunk.len()]),
+                    TensorData::new(
+                        chunk.iter().map(|&i| i as i32).collect::<Vec<_>>(),
+                        [chunk.len()],
+                    ),
                     &device,
                 );
                 let pick = |v: &[f32]| -> Tensor<2> {
@@ -282,7 +293,8 @@ impl Ppo {
                         *a = (*a - m) / sd;
                     }
                 }
-                let adv = Tensor::<2>::from_data(TensorData::new(adv_host, [chunk.len(), 1]), &device);
+                let adv =
+                    Tensor::<2>::from_data(TensorData::new(adv_host, [chunk.len(), 1]), &device);
                 let sub = TensorBatch {
                     x: p.batch.x.clone().select(0, idx.clone()),
                     next_x: p.batch.next_x.clone().select(0, idx.clone()),
@@ -394,7 +406,8 @@ mod tests {
     #[test]
     fn surrogate_clips_the_ratio_on_the_side_the_advantage_favours() {
         let d = Device::flex();
-        let col = |v: Vec<f32>| Tensor::<2>::from_data(TensorData::new(v.clone(), [v.len(), 1]), &d);
+        let col =
+            |v: Vec<f32>| Tensor::<2>::from_data(TensorData::new(v.clone(), [v.len(), 1]), &d);
         // ρ = e^{0.5} ≈ 1.65 with Â = 1: clipped to 1.2; with Â = −1: min picks −1.65.
         let l = clipped_surrogate(col(vec![0.5, 0.5]), col(vec![1.0, -1.0]), 0.2);
         let want = -(1.2 + (-(0.5f32).exp())) / 2.0;

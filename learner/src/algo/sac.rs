@@ -58,7 +58,13 @@ impl Sac {
     /// A fresh learner; parameters are drawn at once, in a fixed order, from
     /// burn's generator (seed it first for reproducible initial weights).
     pub fn new(common: Common, cfg: &SacConfig, device: &Device) -> Sac {
-        let nets = Nets::new(&common, PolicyKind::SquashedGaussian, cfg.n_critics, 1, device);
+        let nets = Nets::new(
+            &common,
+            PolicyKind::SquashedGaussian,
+            cfg.n_critics,
+            1,
+            device,
+        );
         let target_entropy = cfg
             .auto_entropy
             .then(|| target_entropy(cfg.target_entropy, common.action_dim));
@@ -101,7 +107,8 @@ impl OffPolicy for Sac {
             .min(batch.next_x.clone(), a_next)
             .unwrap_or_else(|| logp_next.zeros_like());
         let soft_v = q_next - logp_next.mul_scalar(alpha);
-        let y = batch.reward.clone() + (batch.not_done.clone() * soft_v).mul_scalar(self.common.gamma);
+        let y =
+            batch.reward.clone() + (batch.not_done.clone() * soft_v).mul_scalar(self.common.gamma);
         // 3. critic: ½ Σ_k E[(Q_k − y)²]
         let critic_loss = self
             .nets

@@ -10,7 +10,8 @@
 //!    `Q̄ ← τ Q + (1 − τ) Q̄`, `μ̄ ← τ μ + (1 − τ) μ̄`.
 
 use super::{
-    ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, load_module, save_module, scalar,
+    ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, load_module, save_module,
+    scalar,
 };
 use crate::batch::TensorBatch;
 use crate::nets::params::soft_update;
@@ -95,7 +96,8 @@ impl OffPolicy for Td3 {
             .target
             .min(batch.next_x.clone(), a_next)
             .unwrap_or_else(|| batch.reward.zeros_like());
-        let y = batch.reward.clone() + (batch.not_done.clone() * q_next).mul_scalar(self.common.gamma);
+        let y =
+            batch.reward.clone() + (batch.not_done.clone() * q_next).mul_scalar(self.common.gamma);
         // 3. critic: Σ_k E[(Q_k − y)²]
         if let Some(loss) = self
             .nets
@@ -110,7 +112,10 @@ impl OffPolicy for Td3 {
         }
         self.updates += 1;
         // 4. delayed actor and targets
-        if self.updates.is_multiple_of(self.cfg.policy_delay.max(1) as u64) {
+        if self
+            .updates
+            .is_multiple_of(self.cfg.policy_delay.max(1) as u64)
+        {
             let a_pi = self.nets.actor.deterministic(batch.x.clone());
             let q1 = self
                 .nets

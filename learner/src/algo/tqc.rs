@@ -142,7 +142,10 @@ impl OffPolicy for Tqc {
         ) - logp_next.mul_scalar(alpha);
         let y = batch.reward.clone() + (batch.not_done.clone() * z).mul_scalar(self.common.gamma);
         // 3. quantile Huber loss, averaged over the critics
-        let current = self.nets.critic.forward(batch.x.clone(), batch.action.clone());
+        let current = self
+            .nets
+            .critic
+            .forward(batch.x.clone(), batch.action.clone());
         let nc = current.len().max(1) as f64;
         if let Some(loss) = current
             .into_iter()
@@ -153,8 +156,14 @@ impl OffPolicy for Tqc {
             out.push("critic_loss", v);
         }
         // 4. actor on the mean of all quantiles
-        let q_pi = Tensor::cat(self.nets.critic.valid().forward(batch.x.clone(), a_pi.clone()), 1)
-            .mean_dim(1);
+        let q_pi = Tensor::cat(
+            self.nets
+                .critic
+                .valid()
+                .forward(batch.x.clone(), a_pi.clone()),
+            1,
+        )
+        .mean_dim(1);
         let mut actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
         out.push("actor_loss", scalar(actor_loss.clone().inner()));
         if let Some(p) = penalty.and_then(|p| p.penalty(batch, a_pi, &mut out)) {

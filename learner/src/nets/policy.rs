@@ -56,9 +56,7 @@ impl PolicyNet {
         let out = self.mlp.forward(x);
         let a = self.action_dim;
         let mean = out.clone().slice(s![.., 0..a]);
-        let log_std = out
-            .slice(s![.., a..2 * a])
-            .clamp(LOG_STD_MIN, LOG_STD_MAX);
+        let log_std = out.slice(s![.., a..2 * a]).clamp(LOG_STD_MIN, LOG_STD_MAX);
         let u = mean + log_std.clone().exp() * eps.clone();
         let logp_u = (eps.square().mul_scalar(-0.5) - log_std)
             .sub_scalar(HALF_LN_2PI)

@@ -34,7 +34,8 @@ use std::path::Path;
 
 /// Fetch joint effort limits (N·m, N for the finger slides): the default
 /// per-joint torque scale of the residual.
-pub const FETCH_TORQUE_SCALE: [f32; DOF] = [33.82, 131.76, 76.94, 66.18, 29.35, 25.7, 7.36, 60.0, 60.0];
+pub const FETCH_TORQUE_SCALE: [f32; DOF] =
+    [33.82, 131.76, 76.94, 66.18, 29.35, 25.7, 7.36, 60.0, 60.0];
 
 /// `[physics]`: PIPER's settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -278,7 +279,10 @@ impl Physics {
         let (mu, sd) = target_scale(&self.targets, &device);
         let phi = pinn.forward(self.x_obs(batch), action) * sd + mu;
         let qdd = phi.clone().slice(s![.., 0..DOF]);
-        let acc = self.family.has_object().then(|| phi.slice(s![.., DOF..DOF + 3]));
+        let acc = self
+            .family
+            .has_object()
+            .then(|| phi.slice(s![.., DOF..DOF + 3]));
         (qdd, acc)
     }
 
@@ -347,7 +351,8 @@ impl Physics {
         self.opt = load_optim(dir, "pinn")?;
         let path = dir.join("physics.json");
         let text = std::fs::read_to_string(&path).map_err(|e| CheckpointError::new(&path, e))?;
-        let s: PhysicsState = serde_json::from_str(&text).map_err(|e| CheckpointError::new(&path, e))?;
+        let s: PhysicsState =
+            serde_json::from_str(&text).map_err(|e| CheckpointError::new(&path, e))?;
         self.targets = s.targets;
         self.updates = s.updates;
         Ok(())

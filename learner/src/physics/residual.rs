@@ -23,8 +23,16 @@ pub fn residual(
 ) -> Tensor<2> {
     let [b, n] = qdd.dims();
     let [_, a_dim] = action.dims();
-    let mq = p.mass.clone().matmul(qdd.reshape([b, n, 1])).reshape([b, n]);
-    let tau = p.a.clone().matmul(action.reshape([b, a_dim, 1])).reshape([b, n]) + p.c.clone();
+    let mq = p
+        .mass
+        .clone()
+        .matmul(qdd.reshape([b, n, 1]))
+        .reshape([b, n]);
+    let tau =
+        p.a.clone()
+            .matmul(action.reshape([b, a_dim, 1]))
+            .reshape([b, n])
+            + p.c.clone();
     (mq + p.bias.clone() - tau) * inv_scale.clone()
 }
 
@@ -32,7 +40,10 @@ pub fn residual(
 pub fn torque(p: &PhysicsBatch, action: Tensor<2>) -> Tensor<2> {
     let [b, a_dim] = action.dims();
     let [_, n] = p.c.dims();
-    p.a.clone().matmul(action.reshape([b, a_dim, 1])).reshape([b, n]) + p.c.clone()
+    p.a.clone()
+        .matmul(action.reshape([b, a_dim, 1]))
+        .reshape([b, n])
+        + p.c.clone()
 }
 
 /// The dimensionless power residual `e` `[B, 1]` of a scaled residual `r`.

@@ -32,13 +32,25 @@ fn masked_mean(values: Tensor<2>, mask: Tensor<2>) -> Tensor<1> {
 /// Reach: `‖x̂ − g‖² / 0.05²` with `x̂ = drift + ½Δt² J q̈̂`.
 pub fn reach(grip: &GripBatch, qdd: Tensor<2>) -> Tensor<1> {
     let [b, n] = qdd.dims();
-    let jq = grip.jac.clone().matmul(qdd.reshape([b, n, 1])).reshape([b, 3]);
+    let jq = grip
+        .jac
+        .clone()
+        .matmul(qdd.reshape([b, n, 1]))
+        .reshape([b, 3]);
     let x = grip.drift.clone() + jq.mul_scalar(0.5 * DT * DT);
-    (x - grip.goal.clone()).square().sum_dim(1).mean().div_scalar(0.05 * 0.05)
+    (x - grip.goal.clone())
+        .square()
+        .sum_dim(1)
+        .mean()
+        .div_scalar(0.05 * 0.05)
 }
 
 fn norm_xy(v: Tensor<2>) -> Tensor<2> {
-    v.slice(s![.., 0..2]).square().sum_dim(1).add_scalar(1e-12).sqrt()
+    v.slice(s![.., 0..2])
+        .square()
+        .sum_dim(1)
+        .add_scalar(1e-12)
+        .sqrt()
 }
 
 /// Push: the energy balance residual, squared, where it applies.
