@@ -324,21 +324,34 @@ impl Actor {
         Ok(())
     }
 
-    /// Publishes one transition; a send that reached no learner triggers a
-    /// reconnect (handshake) and one resend.
+    /// Publishes one transition, losslessly while the learner lives:
+    ///
+    /// - delivered: done;
+    /// - given up after the backpressure timeout (the learner's queue stayed
+    ///   full: it is evaluating, checkpointing, or gone): if the learner's
+    ///   heartbeat is still fresh the record is sent again, otherwise the
+    ///   actor stops with an error;
+    /// - reached nobody (no learner connected): reconnect (handshake), resend.
     fn send(&mut self, t: &Transition) -> Result<Option<Stop>> {
-        if self.transitions.send(t).map_err(|e| self.err(e))? > 0 {
-            return Ok(None);
+        loop {
+            let gave_up = self.transitions.counts().gave_up;
+            if self.transitions.send(t).map_err(|e| self.err(e))? > 0 {
+                return Ok(None);
+            }
+            if self.transitions.counts().gave_up > gave_up {
+                if let Some(stop) = self.housekeeping(true)? {
+                    return Ok(Some(stop));
+                }
+                continue;
+            }
+            tracing::warn!(actor = self.id, "a transition reached no learner; reconnecting");
+            let reconnected = self
+                .handshake(self.learner_timeout)
+                .map_err(|e| e.context("lost the learner"))?;
+            if let Some(stop) = reconnected {
+                return Ok(Some(stop));
+            }
         }
-        tracing::warn!(
-            actor = self.id,
-            "a transition reached no learner; reconnecting"
-        );
-        if let Some(stop) = self.handshake(self.learner_timeout)? {
-            return Ok(Some(stop));
-        }
-        self.transitions.send(t).map_err(|e| self.err(e))?;
-        Ok(None)
     }
 
     fn maybe_inject(&mut self, t: &Transition) -> Result<()> {
@@ -373,7 +386,7 @@ impl Actor {
             .drain(|c| match (c.sender(), c.command()) {
                 (_, Some(Command::Shutdown)) => {
                     shutdown = Some(match c.sender() {
-                        Some(SenderKind::Learner) => "shutdown by the learner (run finished)",
+                        Some(SenderKind::Learner) => "shutdown by the learner",
                         _ => "shutdown requested",
                     });
                 }

@@ -124,6 +124,9 @@ impl Launcher {
         let mut next_command = start;
         loop {
             let now = Instant::now();
+            // A dead learner's full queues block the actors' sends until its
+            // node is cleaned up; cleaning frees them to see the shutdown.
+            let _ = self.node.cleanup_dead_nodes();
             if now >= next_command {
                 self.shutdown_command();
                 next_command = now + Duration::from_millis(500);

@@ -523,6 +523,8 @@ struct Trainer<'a> {
     last_ingest: Option<Instant>,
     ingested_here: u64,
     stop: Option<String>,
+    /// Env steps of the last checkpoint written by this process.
+    checkpointed_at: Option<u64>,
 }
 
 impl<'a> Trainer<'a> {
@@ -575,6 +577,7 @@ impl<'a> Trainer<'a> {
             last_ingest: None,
             ingested_here: 0,
             stop: None,
+            checkpointed_at: None,
         })
     }
 
@@ -641,10 +644,16 @@ impl<'a> Trainer<'a> {
         }
     }
 
-    /// Off-policy: ingests until an update is owed; PPO: everything.
+    /// Off-policy: ingests until an update is owed; PPO: everything. Stops
+    /// at the next evaluation or checkpoint, so they happen at exact step
+    /// counts (as in the in-process trainer).
     fn ingest(&mut self, total: u64) {
         let off = !self.learner.on_policy();
-        while self.state.env_steps < total {
+        let mut until = total.min(self.state.next_eval);
+        if self.cfg.run.checkpoint_every > 0 {
+            until = until.min(self.state.next_checkpoint);
+        }
+        while self.state.env_steps < until {
             if off && self.learner.updates_due() > 0 {
                 break;
             }
@@ -785,6 +794,7 @@ impl<'a> Trainer<'a> {
         st.rejected_transport = self.rejected_transport();
         st.summary.rejected = self.rejected();
         let dir = save_checkpoint(&self.out, &self.learner, &st)?;
+        self.checkpointed_at = Some(self.state.env_steps);
         tracing::info!(env_steps = self.state.env_steps, dir = %dir.display(), "checkpoint");
         Ok(())
     }
@@ -890,10 +900,10 @@ impl<'a> Trainer<'a> {
             }
             let ck = self.cfg.run.checkpoint_every;
             if ck > 0 && self.state.env_steps >= self.state.next_checkpoint {
-                self.checkpoint()?;
                 while self.state.next_checkpoint <= self.state.env_steps {
                     self.state.next_checkpoint += ck;
                 }
+                self.checkpoint()?;
             }
             if Instant::now() >= next_log {
                 self.log_stats();
@@ -939,7 +949,9 @@ impl<'a> Trainer<'a> {
             actor_restarts: None,
         });
         self.state.summary.rejected = self.rejected();
-        self.checkpoint()?;
+        if self.checkpointed_at != Some(self.state.env_steps) {
+            self.checkpoint()?;
+        }
         self.state.summary.write(&self.out)?;
         Ok(self.state.summary.clone())
     }

@@ -22,10 +22,12 @@
 //! (iceoryx2 serves the first connected publisher first, so partial drains
 //! would starve the other actors). Each actor's queue holds
 //! [`TRANSITION_QUEUE`] records; when it is full the actor blocks in `send`
-//! (lossless backpressure, up to [`BACKPRESSURE_TIMEOUT`], which also covers
-//! the learner's pauses for evaluations and checkpoints) until the learner
-//! catches up. The policy lag is therefore bounded by about
-//! `BACKLOG + actors × TRANSITION_QUEUE` transitions.
+//! (lossless backpressure; after [`BACKPRESSURE_TIMEOUT`] it checks that the
+//! learner is alive and sends again, which covers the learner's pauses for
+//! evaluations and checkpoints) until the learner catches up. The policy
+//! lag is therefore bounded by about `2 × (BACKLOG + actors ×
+//! TRANSITION_QUEUE)` updates (a record waits in its queue, then behind the
+//! ones drained with it): about 190 with two actors.
 
 pub mod actor;
 pub mod launcher;
@@ -50,10 +52,11 @@ pub const TRANSITION_QUEUE: usize = 32;
 pub const BACKLOG: usize = 32;
 /// How often the learner and every actor publish a heartbeat.
 pub const HEARTBEAT_EVERY: Duration = Duration::from_secs(1);
-/// How long an actor's transition send may block on a full queue before it
-/// gives the record up (a wedged or dead learner). Long enough for the
-/// learner's evaluations and checkpoints, during which it does not drain.
-pub const BACKPRESSURE_TIMEOUT: Duration = Duration::from_secs(30);
+/// How long an actor's transition send blocks on a full queue before it
+/// gives up and checks the learner's heartbeat: then it sends the record
+/// again (the learner is alive but busy: evaluating, checkpointing) or stops
+/// (the learner is gone).
+pub const BACKPRESSURE_TIMEOUT: Duration = Duration::from_secs(2);
 
 /// The iceoryx2 settings of every PIPER process of a distributed run.
 pub fn ipc_config() -> IpcConfig {
