@@ -529,3 +529,47 @@ fn an_actor_without_a_learner_fails_with_a_clear_message() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--run"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_run_name_is_reusable_after_its_processes_were_killed() {
+    let _s = serial();
+    let dir = tmp("reuse");
+    let o = dir.display().to_string();
+    let run = format!("test-reuse-{}", std::process::id());
+    let prepare = |steps: &str| {
+        let prep = Command::new(PIPER)
+            .args(["train", "--prepare", "--out", &o, "--run", &run])
+            .args(["--steps", steps, "--eval-episodes", "1"])
+            .args(["--eval-every", "200"])
+            .output()
+            .expect("prepare");
+        assert!(prep.status.success());
+    };
+    prepare("100000");
+    let config = dir.join("config.toml").display().to_string();
+    let log = dir.join("first.log");
+    let learner = Proc::spawn(&["learner", "--run", &run, "--config", &config], &log);
+    let actor = Proc::spawn(&["actor", "--run", &run, "--config", &config], &log);
+    // Mid-run (the first evaluation is written), kill both: their shared
+    // memory stays behind.
+    until(Duration::from_secs(60), "the first evaluation", || {
+        std::fs::read_to_string(dir.join("metrics.csv")).is_ok_and(|m| m.lines().count() >= 3)
+    });
+    kill9(actor.pid());
+    kill9(learner.pid());
+    drop((actor, learner));
+    assert!(
+        !dir.join("summary.json").exists(),
+        "the first run was killed mid-run"
+    );
+    std::fs::remove_file(dir.join("metrics.csv")).expect("metrics");
+    prepare("400");
+    // The same run name again: node creation cleans the dead nodes up.
+    let (llog, alog) = (dir.join("learner.log"), dir.join("actor.log"));
+    let learner = Proc::spawn(&["learner", "--run", &run, "--config", &config], &llog);
+    let actor = Proc::spawn(&["actor", "--run", &run, "--config", &config], &alog);
+    ok(&learner.wait(Duration::from_secs(60)), &llog);
+    ok(&actor.wait(Duration::from_secs(30)), &alog);
+    assert_eq!(json(&dir.join("summary.json"))["env_steps"], 400);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -138,6 +138,12 @@ fn load_checkpoint(out: &Path, learner: &mut Learner) -> Result<DistState> {
     if !dir.exists() && out.join("checkpoint.old").exists() {
         dir = out.join("checkpoint.old");
     }
+    if !dir.exists() {
+        bail!(
+            "--resume: {} holds no checkpoint (the first one is written after run.checkpoint_every env steps)",
+            out.display()
+        );
+    }
     learner
         .load(&dir)
         .with_context(|| format!("resume from {}", dir.display()))?;
@@ -459,6 +465,8 @@ struct ActorView {
     base: [u64; 4],
     /// Episodes and successes at the last stats line.
     at_log: [u64; 2],
+    /// Time stamp of the record shown in the last stats line.
+    logged_ns: u64,
     processes: u64,
 }
 
@@ -835,6 +843,10 @@ impl<'a> Trainer<'a> {
             "learner stats"
         );
         for (id, v) in &mut self.actors {
+            if v.last.unix_ns == v.logged_ns {
+                continue; // nothing new from this actor since the last line
+            }
+            v.logged_ns = v.last.unix_ns;
             let t = v.totals();
             let (e, s) = (t[1] - v.at_log[0].min(t[1]), t[2] - v.at_log[1].min(t[2]));
             let success = if e > 0 {
