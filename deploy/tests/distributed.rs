@@ -301,7 +301,7 @@ fn a_killed_actor_is_restarted_and_the_run_completes() {
         .into_iter()
         .find(|&c| {
             std::fs::read_to_string(format!("/proc/{c}/cmdline"))
-                .is_ok_and(|cmd| cmd.contains("--actor-id\01\0"))
+                .is_ok_and(|cmd| cmd.contains("--actor-id\x001\x00"))
         })
         .expect("actor 1's process");
     kill9(victim);

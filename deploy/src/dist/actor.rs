@@ -344,7 +344,10 @@ impl Actor {
                 }
                 continue;
             }
-            tracing::warn!(actor = self.id, "a transition reached no learner; reconnecting");
+            tracing::warn!(
+                actor = self.id,
+                "a transition reached no learner; reconnecting"
+            );
             let reconnected = self
                 .handshake(self.learner_timeout)
                 .map_err(|e| e.context("lost the learner"))?;

@@ -789,6 +789,9 @@ impl<'a> Trainer<'a> {
                 .mean("actor_loss")
                 .or(self.means.mean("policy_loss"))
                 .map(|v| format!("{v:.4}")),
+            r_norm = self.means.mean("r_norm").map(|v| format!("{v:.4}")),
+            lambda_l_phys = self.means.mean("lambda_l_phys").map(|v| format!("{v:.3e}")),
+            pinn_loss = self.means.mean("pinn_loss").map(|v| format!("{v:.4}")),
             wall_s = format!("{:.1}", self.wall()),
             "eval"
         );
