@@ -372,7 +372,13 @@ fn after_the_learner_is_killed_resume_continues_from_the_checkpoint() {
             && stderr.contains("--resume"),
         "{stderr}"
     );
-    let at_kill = json(&trainer)["env_steps"].as_u64().expect("env_steps");
+    // (`checkpoint.old` if the kill hit the swap of a newer checkpoint.)
+    let last = if trainer.exists() {
+        trainer
+    } else {
+        dir.join("checkpoint.old").join("trainer.json")
+    };
+    let at_kill = json(&last)["env_steps"].as_u64().expect("env_steps");
     assert!(at_kill < 3000);
     // No process of the run is left behind.
     for a in actors {

@@ -303,10 +303,18 @@ pub fn launch(args: &Args, cfg: &TrainConfig, out: &Path) -> Result<()> {
             println!("{summary}");
             Ok(())
         }
-        End::LearnerDied(pid, status) => bail!(
-            "the learner (pid {pid}) died: {status}; the actors were stopped. The last checkpoint is in {}: {resume}",
-            out.join("checkpoint").display()
-        ),
+        End::LearnerDied(pid, status) => {
+            let ckpt = out.join("checkpoint");
+            if ckpt.exists() {
+                bail!(
+                    "the learner (pid {pid}) died: {status}; the actors were stopped. The last checkpoint is in {}: {resume}",
+                    ckpt.display()
+                )
+            }
+            bail!(
+                "the learner (pid {pid}) died: {status} (its error, if any, is above); the actors were stopped; there is no checkpoint to resume from yet"
+            )
+        }
         End::Interrupted => bail!("interrupted; the learner saved a checkpoint: {resume}"),
         End::ActorFailing(id, status) => bail!(
             "actor {id} crashed {MAX_RESTARTS} times (last: {status}); run stopped: fix the cause, then {resume}"

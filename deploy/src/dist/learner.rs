@@ -303,9 +303,11 @@ fn ipc_loop(
     let learner_stats = LearnerStatsPublisher::learner_stats(&node)?;
     sub.connect()?;
     let _ = ready.send(Ok(()));
-    let send = |m: Inbound| {
-        tx.send(m)
-            .map_err(|_| anyhow!("the training thread stopped"))
+    // A training thread that stopped sets `finished` right after: until this
+    // loop sees it (and says goodbye to the actors), messages are dropped.
+    let send = |m: Inbound| -> Result<()> {
+        let _ = tx.send(m);
+        Ok(())
     };
     let mut signal_seen = false;
     let mut seq = 0u64;
