@@ -27,8 +27,9 @@
 use super::{
     BACKLOG, HEARTBEAT_EVERY, check_run_name, ipc_config, read_config, seconds, wire_algo,
 };
-use crate::train::inproc::{PHYSICS_COLUMNS, env_config, new_learner};
+use crate::train::inproc::{env_config, new_learner};
 use crate::train::metrics::{DistSummary, Means, MetricsCsv, Row, Summary};
+use crate::train::metrics::{log_eval, metric_columns};
 use anyhow::{Context, Result, anyhow, bail};
 use piper_actor::env::fetch::FetchEnv;
 use piper_actor::eval::{EvalResult, evaluate};
@@ -778,25 +779,7 @@ impl<'a> Trainer<'a> {
         };
         self.metrics.write(&row, &self.means)?;
         self.state.summary.observe(self.state.env_steps, &eval);
-        let pct = 100.0 * self.state.env_steps as f64 / self.cfg.run.steps.max(1) as f64;
-        tracing::info!(
-            progress = format!("{pct:.0}%"),
-            env_steps = self.state.env_steps,
-            updates = c.updates,
-            success = eval.success_rate,
-            final_distance_mm = format!("{:.1}", eval.final_distance_mm),
-            critic_loss = self.means.mean("critic_loss").map(|v| format!("{v:.4}")),
-            actor_loss = self
-                .means
-                .mean("actor_loss")
-                .or(self.means.mean("policy_loss"))
-                .map(|v| format!("{v:.4}")),
-            r_norm = self.means.mean("r_norm").map(|v| format!("{v:.4}")),
-            lambda_l_phys = self.means.mean("lambda_l_phys").map(|v| format!("{v:.3e}")),
-            pinn_loss = self.means.mean("pinn_loss").map(|v| format!("{v:.4}")),
-            wall_s = format!("{:.1}", self.wall()),
-            "eval"
-        );
+        log_eval(&row, self.cfg.run.steps, &self.means, None);
         self.means.clear();
         Ok(())
     }
@@ -972,15 +955,4 @@ impl<'a> Trainer<'a> {
         self.state.summary.write(&self.out)?;
         Ok(self.state.summary.clone())
     }
-}
-
-/// The metrics.csv columns after the base ones: the in-process trainer's.
-fn metric_columns(cfg: &TrainConfig) -> Vec<&'static str> {
-    let mut extra: Vec<&'static str> = cfg.run.algo.loss_names().to_vec();
-    if cfg.physics.enabled {
-        extra.extend(PHYSICS_COLUMNS);
-        extra.extend(piper_learner::physics::JOINT_NAMES);
-    }
-    extra.extend(["rejected", "policy_version"]);
-    extra
 }

@@ -12,7 +12,7 @@
 //! checkpoints only at episode boundaries, so the actor's state is its
 //! episode counters and generator.
 
-use super::metrics::{Means, MetricsCsv, Row, Summary};
+use super::metrics::{Means, MetricsCsv, Row, Summary, log_eval, metric_columns};
 use anyhow::{Context, Result, anyhow, bail};
 use piper_actor::env::control::ControlMode;
 use piper_actor::env::fetch::{EnvConfig, FetchEnv, Preset};
@@ -99,23 +99,6 @@ enum FromActor {
     State(Box<WorkerState>),
     Error(String),
 }
-
-/// Metrics columns of PIPER runs (besides the per-joint residuals).
-pub const PHYSICS_COLUMNS: [&str; 13] = [
-    "l_phys",
-    "r_norm",
-    "lambda",
-    "lambda_l_phys",
-    "phys_ratio",
-    "pinn_loss",
-    "pinn_data",
-    "pinn_residual",
-    "pinn_energy",
-    "task_reach",
-    "task_push",
-    "task_slide",
-    "task_grasp",
-];
 
 /// The trainer's own resumable state.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -223,13 +206,7 @@ impl InProcess {
             .name("actor-0".into())
             .spawn(move || actor_thread(wcfg, aspec, arx, atx))
             .context("spawn the actor thread")?;
-        let mut extra: Vec<&'static str> = cfg.run.algo.loss_names().to_vec();
-        if cfg.physics.enabled {
-            extra.extend(PHYSICS_COLUMNS);
-            extra.extend(piper_learner::physics::JOINT_NAMES);
-        }
-        extra.extend(["rejected", "policy_version"]);
-        let metrics = MetricsCsv::open(out, extra, resume)?;
+        let metrics = MetricsCsv::open(out, metric_columns(&cfg), resume)?;
         let mut run = InProcess {
             eval_env: FetchEnv::new(&env).context("build the evaluation environment")?,
             cfg,
@@ -353,26 +330,7 @@ impl InProcess {
             .saturating_sub(self.stats_at_eval.successes);
         let train_success = successes as f64 / episodes.max(1) as f64;
         self.stats_at_eval = self.stats.clone();
-        let pct = 100.0 * self.state.env_steps as f64 / self.cfg.run.steps.max(1) as f64;
-        tracing::info!(
-            progress = format!("{pct:.0}%"),
-            env_steps = self.state.env_steps,
-            updates = c.updates,
-            success = eval.success_rate,
-            final_distance_mm = format!("{:.1}", eval.final_distance_mm),
-            train_success = format!("{:.3}", train_success),
-            critic_loss = self.means.mean("critic_loss").map(|v| format!("{v:.4}")),
-            actor_loss = self
-                .means
-                .mean("actor_loss")
-                .or(self.means.mean("policy_loss"))
-                .map(|v| format!("{v:.4}")),
-            r_norm = self.means.mean("r_norm").map(|v| format!("{v:.4}")),
-            lambda_l_phys = self.means.mean("lambda_l_phys").map(|v| format!("{v:.3e}")),
-            pinn_loss = self.means.mean("pinn_loss").map(|v| format!("{v:.4}")),
-            wall_s = format!("{:.1}", self.wall()),
-            "eval"
-        );
+        log_eval(&row, self.cfg.run.steps, &self.means, Some(train_success));
         self.means.clear();
         Ok(())
     }

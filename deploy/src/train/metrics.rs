@@ -204,3 +204,53 @@ impl Summary {
         std::fs::write(&path, text + "\n").with_context(|| format!("write {}", path.display()))
     }
 }
+
+/// The metrics.csv columns after [`BASE_COLUMNS`] for a configuration: the
+/// algorithm's losses, PIPER's terms when on, and the transport counters.
+pub fn metric_columns(cfg: &piper_learner::config::TrainConfig) -> Vec<&'static str> {
+    let mut extra: Vec<&'static str> = cfg.run.algo.loss_names().to_vec();
+    if cfg.physics.enabled {
+        extra.extend(PHYSICS_COLUMNS);
+        extra.extend(piper_learner::physics::JOINT_NAMES);
+    }
+    extra.extend(["rejected", "policy_version"]);
+    extra
+}
+
+/// Metrics columns of PIPER runs (besides the per-joint residuals).
+pub const PHYSICS_COLUMNS: [&str; 13] = [
+    "l_phys",
+    "r_norm",
+    "lambda",
+    "lambda_l_phys",
+    "phys_ratio",
+    "pinn_loss",
+    "pinn_data",
+    "pinn_residual",
+    "pinn_energy",
+    "task_reach",
+    "task_push",
+    "task_slide",
+    "task_grasp",
+];
+
+/// The tracing line of one evaluation (both trainers).
+pub fn log_eval(row: &Row, total_steps: u64, means: &Means, train_success: Option<f64>) {
+    let pct = 100.0 * row.env_steps as f64 / total_steps.max(1) as f64;
+    let f4 = |name: &str| means.mean(name).map(|v| format!("{v:.4}"));
+    tracing::info!(
+        progress = format!("{pct:.0}%"),
+        env_steps = row.env_steps,
+        updates = row.updates,
+        success = row.eval.success_rate,
+        final_distance_mm = format!("{:.1}", row.eval.final_distance_mm),
+        train_success = train_success.map(|s| format!("{s:.3}")),
+        critic_loss = f4("critic_loss"),
+        actor_loss = f4("actor_loss").or(f4("policy_loss")),
+        r_norm = f4("r_norm"),
+        lambda_l_phys = means.mean("lambda_l_phys").map(|v| format!("{v:.3e}")),
+        pinn_loss = f4("pinn_loss"),
+        wall_s = format!("{:.1}", row.wall_s),
+        "eval"
+    );
+}

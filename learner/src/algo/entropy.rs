@@ -65,6 +65,14 @@ impl Entropy {
         value
     }
 
+    /// Records α (the value the update used), the temperature loss and the
+    /// policy entropy estimate `−mean log π` into `out`.
+    pub fn record(out: &mut super::Losses, alpha: f32, alpha_loss: f32, logp: Tensor<2>) {
+        out.push("alpha", alpha);
+        out.push("alpha_loss", alpha_loss);
+        out.push("entropy", -scalar(logp.inner().mean()));
+    }
+
     /// Saves `log α` and its optimizer.
     pub fn save(&self, dir: &Path) -> Result<(), CheckpointError> {
         save_module(&self.log_alpha, dir, "log_alpha")?;

@@ -185,6 +185,26 @@ impl Nets {
         self.actor = self.actor_opt.step(lr, self.actor.clone(), g);
     }
 
+    /// The actor step of every off-policy algorithm: records the RL loss as
+    /// `actor_loss`, adds the penalty evaluated at the policy's action
+    /// `a_pi` (if any), and takes one Adam step on the sum.
+    pub fn step_actor_with_penalty(
+        &mut self,
+        rl_loss: Tensor<1>,
+        batch: &TensorBatch,
+        a_pi: Tensor<2>,
+        penalty: Option<&dyn ActorPenalty>,
+        out: &mut Losses,
+        lr: f64,
+    ) {
+        out.push("actor_loss", scalar(rl_loss.clone().inner()));
+        let loss = match penalty.and_then(|p| p.penalty(batch, a_pi, out)) {
+            Some(p) => rl_loss + p,
+            None => rl_loss,
+        };
+        self.step_actor(loss, lr);
+    }
+
     /// `Q̄ ← τ Q + (1 − τ) Q̄`.
     pub fn update_target(&mut self, tau: f64) {
         self.target = soft_update(self.target.clone(), &self.critic, tau);

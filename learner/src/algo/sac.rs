@@ -13,7 +13,7 @@
 //! 5. Polyak: `Q̄ ← τ Q + (1 − τ) Q̄`.
 
 use super::entropy::{Entropy, target_entropy};
-use super::{ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, scalar};
+use super::{ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy};
 use crate::batch::TensorBatch;
 use crate::nets::policy::PolicyNet;
 use crate::noise::{LearnerRng, normal};
@@ -128,17 +128,12 @@ impl OffPolicy for Sac {
             .valid()
             .min(batch.x.clone(), a_pi.clone())
             .unwrap_or_else(|| logp.zeros_like());
-        let mut actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
-        out.push("actor_loss", scalar(actor_loss.clone().inner()));
-        if let Some(p) = penalty.and_then(|p| p.penalty(batch, a_pi, &mut out)) {
-            actor_loss = actor_loss + p;
-        }
-        self.nets.step_actor(actor_loss, lr);
+        let actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
+        self.nets
+            .step_actor_with_penalty(actor_loss, batch, a_pi, penalty, &mut out, lr);
         // 5. targets
         self.nets.update_target(self.common.tau);
-        out.push("alpha", alpha);
-        out.push("alpha_loss", alpha_loss);
-        out.push("entropy", -scalar(logp.inner().mean()));
+        Entropy::record(&mut out, alpha, alpha_loss, logp);
         out
     }
 

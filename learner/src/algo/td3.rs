@@ -11,7 +11,6 @@
 
 use super::{
     ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, load_module, save_module,
-    scalar,
 };
 use crate::batch::TensorBatch;
 use crate::nets::params::soft_update;
@@ -123,12 +122,8 @@ impl OffPolicy for Td3 {
                 .valid()
                 .first(batch.x.clone(), a_pi.clone())
                 .unwrap_or_else(|| batch.reward.zeros_like());
-            let mut actor_loss = q1.mean().neg();
-            out.push("actor_loss", scalar(actor_loss.clone().inner()));
-            if let Some(p) = penalty.and_then(|p| p.penalty(batch, a_pi, &mut out)) {
-                actor_loss = actor_loss + p;
-            }
-            self.nets.step_actor(actor_loss, lr);
+            self.nets
+                .step_actor_with_penalty(q1.mean().neg(), batch, a_pi, penalty, &mut out, lr);
             self.nets.update_target(self.common.tau);
             self.actor_target =
                 soft_update(self.actor_target.clone(), &self.nets.actor, self.common.tau);

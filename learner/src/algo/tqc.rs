@@ -14,7 +14,7 @@
 //! 5. Polyak on the critics.
 
 use super::entropy::{Entropy, target_entropy};
-use super::{ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, scalar};
+use super::{ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy};
 use crate::batch::TensorBatch;
 use crate::nets::policy::PolicyNet;
 use crate::noise::{LearnerRng, normal};
@@ -164,17 +164,12 @@ impl OffPolicy for Tqc {
             1,
         )
         .mean_dim(1);
-        let mut actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
-        out.push("actor_loss", scalar(actor_loss.clone().inner()));
-        if let Some(p) = penalty.and_then(|p| p.penalty(batch, a_pi, &mut out)) {
-            actor_loss = actor_loss + p;
-        }
-        self.nets.step_actor(actor_loss, lr);
-        // 5.
+        let actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
+        self.nets
+            .step_actor_with_penalty(actor_loss, batch, a_pi, penalty, &mut out, lr);
+        // 5. targets
         self.nets.update_target(self.common.tau);
-        out.push("alpha", alpha);
-        out.push("alpha_loss", alpha_loss);
-        out.push("entropy", -scalar(logp.inner().mean()));
+        Entropy::record(&mut out, alpha, alpha_loss, logp);
         out
     }
 
