@@ -94,7 +94,6 @@ impl Learner {
     /// burn's generator is seeded with `cfg.run.seed` for the initial weights.
     pub fn new(cfg: &TrainConfig, dims: EnvDims, reward: Box<RewardFn>) -> Learner {
         let device = Device::flex();
-        device.seed(cfg.run.seed);
         let input_dim = dims.obs_dim + GOAL;
         let common = Common {
             gamma: cfg.net.gamma,
@@ -106,12 +105,25 @@ impl Learner {
             critic_hidden: cfg.net.critic_hidden.clone(),
             obs_clip: cfg.net.obs_clip,
         };
-        let algo = match cfg.run.algo {
-            AlgoName::Sac => Algo::Off(Box::new(Sac::new(common, &cfg.sac, &device))),
-            AlgoName::Td3 => Algo::Off(Box::new(Td3::new(common, &cfg.td3, &device))),
-            AlgoName::Tqc => Algo::Off(Box::new(Tqc::new(common, &cfg.tqc, &device))),
-            AlgoName::Ppo => Algo::Ppo(Box::new(Ppo::new(common, &cfg.ppo, &device))),
-        };
+        let (algo, physics) = crate::nets::seeded_init(&device, cfg.run.seed, || {
+            let algo = match cfg.run.algo {
+                AlgoName::Sac => Algo::Off(Box::new(Sac::new(common, &cfg.sac, &device))),
+                AlgoName::Td3 => Algo::Off(Box::new(Td3::new(common, &cfg.td3, &device))),
+                AlgoName::Tqc => Algo::Off(Box::new(Tqc::new(common, &cfg.tqc, &device))),
+                AlgoName::Ppo => Algo::Ppo(Box::new(Ppo::new(common, &cfg.ppo, &device))),
+            };
+            let physics = cfg.physics.enabled.then(|| {
+                Physics::new(
+                    &cfg.physics,
+                    TaskFamily::from_task(&cfg.run.task),
+                    cfg.run.algo == AlgoName::Ppo,
+                    dims.obs_dim,
+                    dims.action_dim,
+                    &device,
+                )
+            });
+            (algo, physics)
+        });
         let her_k = if cfg.run.algo == AlgoName::Ppo {
             0
         } else {
@@ -135,16 +147,7 @@ impl Learner {
             norm: RunningNorm::new(input_dim, f64::from(cfg.net.obs_clip)),
             rng: LearnerRng::seed_from_u64(cfg.run.seed ^ 0x5eed_1ea2_0000_0001),
             counters: Counters::default(),
-            physics: cfg.physics.enabled.then(|| {
-                Physics::new(
-                    &cfg.physics,
-                    TaskFamily::from_task(&cfg.run.task),
-                    cfg.run.algo == AlgoName::Ppo,
-                    dims.obs_dim,
-                    dims.action_dim,
-                    &device,
-                )
-            }),
+            physics,
             arm: None,
             sample: Batch::default(),
             raw: Vec::with_capacity(input_dim),

@@ -80,7 +80,6 @@ fn sac_entropy_target_and_temperature_direction() {
 #[test]
 fn squashed_gaussian_log_prob_matches_the_change_of_variables() {
     let d = Device::flex();
-    d.seed(3);
     let spec = PolicySpec {
         kind: PolicyKind::SquashedGaussian,
         input_dim: 3,
@@ -88,7 +87,11 @@ fn squashed_gaussian_log_prob_matches_the_change_of_variables() {
         action_dim: 2,
         obs_clip: 10.0,
     };
-    let net = PolicyNet::new(&spec, 0.0, &d);
+    let net = piper_learner::nets::seeded_init(&d, 3, || {
+        let net = PolicyNet::new(&spec, 0.0, &d);
+        piper_learner::nets::params::flat_params(&net);
+        net
+    });
     let x = mat(2, 3, vec![0.1, -0.4, 0.3, 1.0, 0.5, -0.2]);
     let eps = mat(2, 2, vec![0.3, -1.2, 0.8, 0.05]);
     let out = host(net.mlp.forward(x.clone()));

@@ -10,6 +10,7 @@ use piper_learner::config::{AlgoName, TrainConfig};
 use piper_learner::learner::{EnvDims, Learner};
 use piper_learner::nets::params::flat_params;
 use piper_learner::nets::policy::PolicyNet;
+use piper_learner::nets::seeded_init;
 use piper_learner::physics::data::physics_batch;
 use piper_learner::physics::{Physics, PhysicsConfig, TaskFamily};
 use piper_protocol::policy::{PolicyKind, PolicySpec};
@@ -187,7 +188,6 @@ impl Reference {
 #[test]
 fn physics_gradient_equals_finite_differences_and_the_closed_form() {
     let d = Device::flex();
-    d.seed(5);
     let ad = d.clone().autodiff();
     let spec = PolicySpec {
         kind: PolicyKind::Deterministic,
@@ -196,7 +196,6 @@ fn physics_gradient_equals_finite_differences_and_the_closed_form() {
         action_dim: ACT,
         obs_clip: 10.0,
     };
-    let policy = PolicyNet::new(&spec, 0.0, &ad);
     let cfg = PhysicsConfig {
         enabled: true,
         lambda: Some(0.5),
@@ -204,7 +203,12 @@ fn physics_gradient_equals_finite_differences_and_the_closed_form() {
         reach_weight: Some(0.0),
         ..PhysicsConfig::default()
     };
-    let physics = Physics::new(&cfg, TaskFamily::Reach, false, OBS, ACT, &d);
+    let (policy, physics) = seeded_init(&d, 5, || {
+        let policy = PolicyNet::new(&spec, 0.0, &ad);
+        flat_params(&policy);
+        let physics = Physics::new(&cfg, TaskFamily::Reach, false, OBS, ACT, &d);
+        (policy, physics)
+    });
     let ts = records(6);
     let b = batch(&ts, &d);
     // autodiff
