@@ -93,10 +93,18 @@ impl Replay {
     pub fn push(&mut self, t: Transition) {
         let key = (t.actor, t.env);
         let ep = self.open.entry(key).or_default();
-        if ep.first().is_some_and(|f| f.episode != t.episode) {
-            // A new episode started before the old one ended (actor restart):
-            // the unfinished one is dropped, never half-stored.
+        let continues = ep
+            .last()
+            .is_none_or(|l| l.episode == t.episode && l.step + 1 == t.step);
+        if !continues {
+            // A new episode started before the old one ended (an actor
+            // restart, possibly reusing the episode number) or a step is
+            // missing: the unfinished one is dropped, never half-stored.
             ep.clear();
+        }
+        if ep.is_empty() && t.step != 0 {
+            // The rest of an episode whose beginning was lost: not stored.
+            return;
         }
         let done = t.truncated != 0 || t.terminated != 0;
         ep.push(t);
@@ -302,6 +310,33 @@ mod tests {
                 tr
             })
             .collect()
+    }
+
+    #[test]
+    fn an_interrupted_episode_is_dropped_even_under_the_same_number() {
+        let mut r = Replay::new(
+            ReplayConfig {
+                capacity: 500,
+                max_len: 50,
+                her_k: 0,
+            },
+            Box::new(sparse),
+        );
+        // 20 steps of episode 3, then a restarted actor begins episode 3 again.
+        for t in episode(1, 3, 50).into_iter().take(20) {
+            r.push(t);
+        }
+        for t in episode(1, 3, 50) {
+            r.push(t);
+        }
+        assert_eq!(r.len(), 50, "only the complete episode is stored");
+        // A gap inside an episode also drops what came before it.
+        let mut gap = episode(2, 0, 50);
+        gap.remove(10);
+        for t in gap {
+            r.push(t);
+        }
+        assert_eq!(r.len(), 50);
     }
 
     #[test]
