@@ -49,8 +49,9 @@ pub fn record(
     copy(&mut t.achieved_goal, &obs.achieved_goal);
     copy(&mut t.next_achieved_goal, &out.obs.achieved_goal);
     copy(&mut t.desired_goal, &obs.desired_goal);
-    let clipped: Vec<f64> = action.iter().map(|a| a.clamp(-1.0, 1.0)).collect();
-    copy(&mut t.action, &clipped);
+    for (d, a) in t.action.iter_mut().zip(action) {
+        *d = a.clamp(-1.0, 1.0) as f32;
+    }
     copy(&mut t.q, ann.q.as_slice());
     copy(&mut t.qd, ann.qd.as_slice());
     copy(&mut t.bias, ann.bias.as_slice());

@@ -186,11 +186,10 @@ impl ActorWorker {
     pub fn step(&mut self, out: &mut Vec<Transition>) -> Result<(), WorkerError> {
         self.choose_actions()?;
         let (actor, version) = (self.cfg.actor, self.version);
-        let episodes = self.envs.episodes().to_vec();
         let obs = &self.obs;
         let actions = &self.actions;
         let steps = &self.steps_in_episode;
-        let results = self.envs.step_each(actions, |i, outcome, env| {
+        let results = self.envs.step_each(actions, |i, episode, outcome, env| {
             out.push(record(
                 &obs[i],
                 &actions[i],
@@ -199,7 +198,7 @@ impl ActorWorker {
                 Origin {
                     actor,
                     env: i as u32,
-                    episode: episodes[i],
+                    episode,
                     step: steps[i],
                     policy_version: version,
                 },

@@ -269,17 +269,14 @@ impl Learner {
                         &self.device,
                     );
                     let mut pinn = Losses::default();
-                    if let Some(ph) = &mut self.physics {
-                        let p = physics_batch(
-                            &self.sample.transitions,
-                            self.dims.action_dim,
-                            ph.has_object(),
-                            self.arm.as_mut(),
-                            &self.device,
-                        );
-                        ph.train_pinn(&batch, &p, &mut pinn);
-                        batch.physics = Some(p);
-                    }
+                    attach_physics(
+                        &mut self.physics,
+                        self.arm.as_mut(),
+                        &self.sample.transitions,
+                        1,
+                        &mut batch,
+                        &mut pinn,
+                    );
                     let penalty = self.physics.as_ref().map(|p| p as &dyn ActorPenalty);
                     let mut l = algo.update(&batch, &mut self.rng, penalty);
                     l.0.extend(pinn.0);
@@ -313,21 +310,16 @@ impl Learner {
                         &self.device,
                     );
                     let mut pinn = Losses::default();
-                    if let Some(ph) = &mut self.physics {
-                        let p = physics_batch(
-                            &roll,
-                            self.dims.action_dim,
-                            ph.has_object(),
-                            self.arm.as_mut(),
-                            &self.device,
-                        );
-                        // The PINN takes one step per minibatch of one epoch.
-                        let mb = self.cfg.ppo.batch_size.max(1);
-                        for _ in 0..roll.len().div_ceil(mb) {
-                            ph.train_pinn(&batch, &p, &mut pinn);
-                        }
-                        batch.physics = Some(p);
-                    }
+                    // The PINN takes one step per minibatch of one epoch.
+                    let pinn_steps = roll.len().div_ceil(self.cfg.ppo.batch_size.max(1));
+                    attach_physics(
+                        &mut self.physics,
+                        self.arm.as_mut(),
+                        &roll,
+                        pinn_steps,
+                        &mut batch,
+                        &mut pinn,
+                    );
                     let penalty = self.physics.as_ref().map(|p| p as &dyn ActorPenalty);
                     let mut losses = ppo.train(batch, &segments, &ends, &mut self.rng, penalty);
                     losses.0.extend(pinn.0);
@@ -510,4 +502,26 @@ impl Learner {
         }
         Ok(())
     }
+}
+
+/// PIPER's part of an update on `ts` (when physics is on): `pinn_steps` PINN
+/// steps on the batch's stored actions, their losses into `out`, and the
+/// physics tensors into `batch` for the actor penalty.
+fn attach_physics(
+    physics: &mut Option<Physics>,
+    arm: Option<&mut ArmModel>,
+    ts: &[Transition],
+    pinn_steps: usize,
+    batch: &mut TensorBatch,
+    out: &mut Losses,
+) {
+    let Some(ph) = physics else {
+        return;
+    };
+    let [_, action_dim] = batch.action.dims();
+    let p = physics_batch(ts, action_dim, ph.has_object(), arm, &batch.x.device());
+    for _ in 0..pinn_steps {
+        ph.train_pinn(batch, &p, out);
+    }
+    batch.physics = Some(p);
 }

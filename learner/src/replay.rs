@@ -39,6 +39,10 @@ pub struct Batch {
     pub transitions: Vec<Transition>,
     /// Which of them were relabelled.
     pub relabelled: Vec<bool>,
+    /// Reward-recomputation scratch, reused across samples.
+    achieved: Vec<[f64; GOAL]>,
+    desired: Vec<[f64; GOAL]>,
+    rewards: Vec<f32>,
 }
 
 /// The replay buffer.
@@ -215,8 +219,8 @@ impl Replay {
         };
         // Slots fill in order, so the filled ones are 0..filled.
         let filled = self.filled;
-        let mut achieved = Vec::with_capacity(n);
-        let mut desired = Vec::with_capacity(n);
+        out.achieved.clear();
+        out.desired.clear();
         while out.transitions.len() < n {
             // Uniform over transitions: draw a slot position, reject empty ones.
             let e = rng.random_range(0..filled);
@@ -231,14 +235,15 @@ impl Replay {
                 let j = rng.random_range(t..len);
                 tr.desired_goal = self.slots[e * m + j].next_achieved_goal;
             }
-            achieved.push(tr.next_achieved_goal.map(f64::from));
-            desired.push(tr.desired_goal.map(f64::from));
+            out.achieved.push(tr.next_achieved_goal.map(f64::from));
+            out.desired.push(tr.desired_goal.map(f64::from));
             out.transitions.push(tr);
             out.relabelled.push(relabel);
         }
-        let mut rewards = vec![0.0f32; n];
-        (self.reward)(&achieved, &desired, &mut rewards);
-        for (t, r) in out.transitions.iter_mut().zip(rewards) {
+        out.rewards.clear();
+        out.rewards.resize(n, 0.0);
+        (self.reward)(&out.achieved, &out.desired, &mut out.rewards);
+        for (t, &r) in out.transitions.iter_mut().zip(&out.rewards) {
             t.reward = r;
         }
     }

@@ -146,6 +146,8 @@ pub fn box_muller(u1: f64, u2: f64) -> (f64, f64) {
 #[derive(Clone, Debug)]
 pub struct Policy {
     spec: PolicySpec,
+    /// `spec.dims()`, kept so a forward pass does not allocate.
+    dims: Vec<usize>,
     flat: Vec<f32>,
     a: Vec<f32>,
     b: Vec<f32>,
@@ -172,8 +174,10 @@ impl Policy {
         if let Some(index) = flat.iter().position(|v| !v.is_finite()) {
             return Err(PolicyError::NonFinite { index });
         }
-        let w = spec.dims().into_iter().max().unwrap_or(0);
+        let dims = spec.dims();
+        let w = dims.iter().copied().max().unwrap_or(0);
         Ok(Policy {
+            dims,
             spec,
             flat,
             a: vec![0.0; w],
@@ -219,9 +223,8 @@ impl Policy {
         let (mu, rest) = self.flat.split_at(n);
         let (scale, mut w) = rest.split_at(n);
         normalize_into(x, mu, scale, s.obs_clip, &mut self.a[..n]);
-        let dims = s.dims();
-        let layers = dims.len() - 1;
-        for (l, d) in dims.windows(2).enumerate() {
+        let layers = self.dims.len() - 1;
+        for (l, d) in self.dims.windows(2).enumerate() {
             let (din, dout) = (d[0], d[1]);
             let (weight, r) = w.split_at(din * dout);
             let (bias, r) = r.split_at(dout);

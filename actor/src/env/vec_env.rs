@@ -102,15 +102,16 @@ impl VecEnv {
     /// Steps environment i with `actions[i]`; an environment whose episode
     /// ends is reset to its next episode.
     pub fn step(&mut self, actions: &[Vec<f64>]) -> Result<Vec<VecStep>, EnvError> {
-        self.step_each(actions, |_, _, _| {})
+        self.step_each(actions, |_, _, _, _| {})
     }
 
-    /// As [`VecEnv::step`], calling `seen(i, outcome, env)` after each step
-    /// and before any reset (while the env still holds the step's annotation).
+    /// As [`VecEnv::step`], calling `seen(i, episode, outcome, env)` after
+    /// each step and before any reset (while the env still holds the step's
+    /// annotation); `episode` is the counter of the episode the step belongs to.
     pub fn step_each(
         &mut self,
         actions: &[Vec<f64>],
-        mut seen: impl FnMut(usize, &StepOutcome, &FetchEnv),
+        mut seen: impl FnMut(usize, u64, &StepOutcome, &FetchEnv),
     ) -> Result<Vec<VecStep>, EnvError> {
         if actions.len() != self.envs.len() {
             return Err(EnvError::Input(format!(
@@ -122,7 +123,7 @@ impl VecEnv {
         let mut out = Vec::with_capacity(actions.len());
         for (i, (env, action)) in self.envs.iter_mut().zip(actions).enumerate() {
             let outcome = env.step(action)?;
-            seen(i, &outcome, env);
+            seen(i, self.episodes[i], &outcome, env);
             let reset_obs = if outcome.truncated || outcome.terminated {
                 self.episodes[i] += 1;
                 let seed = episode_seed(self.base_seed, i, self.episodes[i]);

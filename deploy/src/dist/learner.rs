@@ -28,11 +28,10 @@ use super::{
     BACKLOG, HEARTBEAT_EVERY, check_run_name, ipc_config, read_config, seconds, wire_algo,
 };
 use crate::train::inproc::{env_config, new_learner};
-use crate::train::metrics::{DistSummary, Means, MetricsCsv, Row, Summary};
-use crate::train::metrics::{log_eval, metric_columns};
+use crate::train::metrics::{DistSummary, Means, MetricsCsv, Summary};
+use crate::train::metrics::{EvalPoint, evaluate_policy, metric_columns, record_eval};
 use anyhow::{Context, Result, anyhow, bail};
 use piper_actor::env::fetch::FetchEnv;
-use piper_actor::eval::{EvalResult, evaluate};
 use piper_learner::config::TrainConfig;
 use piper_learner::learner::Learner;
 use piper_protocol::control::{Command, Control, SenderKind};
@@ -40,7 +39,7 @@ use piper_protocol::ipc::{
     ActorStatsSubscriber, ControlPublisher, ControlSubscriber, LearnerStatsPublisher, PiperNode,
     RejectCounts, TransitionSubscriber, Waiter, WeightsPublisher,
 };
-use piper_protocol::policy::{Policy, PolicySpec};
+use piper_protocol::policy::PolicySpec;
 use piper_protocol::record::unix_time_ns;
 use piper_protocol::stats::{ActorStats, LearnerStats};
 use piper_protocol::transition::Transition;
@@ -192,7 +191,6 @@ pub fn run(args: &LearnerArgs) -> Result<()> {
             ..DistState::default()
         }
     };
-    let spec = learner.policy_spec();
     let shared = Arc::new(Shared::default());
     let (tx, rx) = mpsc::channel();
     let (ready_tx, ready_rx) = mpsc::channel();
@@ -200,7 +198,7 @@ pub fn run(args: &LearnerArgs) -> Result<()> {
         run: args.run.clone(),
         obs_dim: dims.obs_dim,
         action_dim: dims.action_dim,
-        spec: spec.clone(),
+        spec: learner.policy_spec(),
         algo: wire_algo(cfg.run.algo),
     };
     let ipc_shared = Arc::clone(&shared);
@@ -224,7 +222,7 @@ pub fn run(args: &LearnerArgs) -> Result<()> {
                 out = %out.display(),
                 "learner ready; waiting for actors"
             );
-            let mut trainer = Trainer::new(cfg, args, out, learner, spec, state, rx, &shared)?;
+            let mut trainer = Trainer::new(cfg, args, out, learner, state, rx, &shared)?;
             trainer.run()
         });
     // Whatever happened: tell the actors and let the iceoryx2 thread finish.
@@ -508,7 +506,6 @@ struct Trainer<'a> {
     cfg: TrainConfig,
     out: PathBuf,
     learner: Learner,
-    spec: PolicySpec,
     eval_env: FetchEnv,
     state: DistState,
     metrics: MetricsCsv,
@@ -539,13 +536,11 @@ struct Trainer<'a> {
 }
 
 impl<'a> Trainer<'a> {
-    #[allow(clippy::too_many_arguments)]
     fn new(
         cfg: TrainConfig,
         args: &LearnerArgs,
         out: PathBuf,
         learner: Learner,
-        spec: PolicySpec,
         state: DistState,
         rx: mpsc::Receiver<Inbound>,
         shared: &'a Shared,
@@ -565,7 +560,6 @@ impl<'a> Trainer<'a> {
             cfg,
             out,
             learner,
-            spec,
             state,
             metrics,
             means: Means::default(),
@@ -753,35 +747,27 @@ impl<'a> Trainer<'a> {
         Ok(())
     }
 
-    /// The current policy's deterministic evaluation.
-    fn evaluate(&mut self) -> Result<EvalResult> {
-        let mut policy = Policy::new(self.spec.clone(), self.learner.policy_weights())?;
-        Ok(evaluate(
-            &mut self.eval_env,
-            &mut policy,
-            self.cfg.run.eval_episodes,
-        )?)
-    }
-
     fn eval_and_log(&mut self) -> Result<()> {
-        let eval = self.evaluate()?;
-        let c = self.learner.counters().clone();
-        self.means.add(&[
-            ("rejected", self.rejected() as f32),
-            ("policy_version", c.policy_version as f32),
-        ]);
-        let row = Row {
+        let eval = evaluate_policy(
+            &self.learner,
+            &mut self.eval_env,
+            self.cfg.run.eval_episodes,
+        )?;
+        let at = EvalPoint {
             env_steps: self.state.env_steps,
-            updates: c.updates,
             wall_s: self.wall(),
-            eval,
-            replay_size: self.learner.replay_len(),
+            rejected: self.rejected(),
+            total_steps: self.cfg.run.steps,
+            train_success: None,
         };
-        self.metrics.write(&row, &self.means)?;
-        self.state.summary.observe(self.state.env_steps, &eval);
-        log_eval(&row, self.cfg.run.steps, &self.means, None);
-        self.means.clear();
-        Ok(())
+        record_eval(
+            at,
+            eval,
+            &self.learner,
+            &mut self.metrics,
+            &mut self.state.summary,
+            &mut self.means,
+        )
     }
 
     fn checkpoint(&mut self) -> Result<()> {

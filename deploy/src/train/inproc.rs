@@ -12,18 +12,19 @@
 //! checkpoints only at episode boundaries, so the actor's state is its
 //! episode counters and generator.
 
-use super::metrics::{Means, MetricsCsv, Row, Summary, log_eval, metric_columns};
+use super::metrics::{
+    EvalPoint, Means, MetricsCsv, Summary, evaluate_policy, metric_columns, record_eval,
+};
 use anyhow::{Context, Result, anyhow, bail};
 use piper_actor::env::control::ControlMode;
 use piper_actor::env::fetch::{EnvConfig, FetchEnv, Preset};
 use piper_actor::env::reward::compute_reward;
 use piper_actor::env::task::TaskId;
-use piper_actor::eval::{EvalResult, evaluate};
 use piper_actor::worker::{ActorWorker, WorkerConfig, WorkerState, WorkerStats};
 use piper_learner::config::TrainConfig;
 use piper_learner::learner::{EnvDims, Learner};
 use piper_learner::physics::data::ArmModel;
-use piper_protocol::policy::{Policy, PolicySpec};
+use piper_protocol::policy::PolicySpec;
 use piper_protocol::transition::Transition;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -155,7 +156,6 @@ pub struct InProcess {
     cfg: TrainConfig,
     out: PathBuf,
     learner: Learner,
-    spec: PolicySpec,
     eval_env: FetchEnv,
     tx: mpsc::Sender<ToActor>,
     rx: mpsc::Receiver<FromActor>,
@@ -175,7 +175,6 @@ impl InProcess {
     pub fn new(cfg: TrainConfig, out: &Path, resume: bool) -> Result<InProcess> {
         let env = env_config(&cfg)?;
         let (mut learner, _) = new_learner(&cfg, &env)?;
-        let spec = learner.policy_spec();
         let mut state = TrainerState {
             next_eval: 0,
             next_checkpoint: cfg.run.checkpoint_every,
@@ -201,7 +200,7 @@ impl InProcess {
             seed: cfg.run.seed,
             action_noise: cfg.td3.action_noise,
         };
-        let aspec = spec.clone();
+        let aspec = learner.policy_spec();
         let handle = std::thread::Builder::new()
             .name("actor-0".into())
             .spawn(move || actor_thread(wcfg, aspec, arx, atx))
@@ -212,7 +211,6 @@ impl InProcess {
             cfg,
             out: out.to_path_buf(),
             learner,
-            spec,
             tx,
             rx,
             handle: Some(handle),
@@ -287,39 +285,16 @@ impl InProcess {
         }
     }
 
-    /// The current policy's deterministic evaluation.
-    pub fn evaluate(&mut self) -> Result<EvalResult> {
-        let mut policy = Policy::new(self.spec.clone(), self.learner.policy_weights())?;
-        Ok(evaluate(
-            &mut self.eval_env,
-            &mut policy,
-            self.cfg.run.eval_episodes,
-        )?)
-    }
-
     fn wall(&self) -> f64 {
         self.state.wall_s + self.started.elapsed().as_secs_f64()
     }
 
     fn eval_and_log(&mut self) -> Result<()> {
-        let eval = self.evaluate()?;
-        let c = self.learner.counters().clone();
-        self.means.add(&[
-            (
-                "rejected",
-                (c.rejected_layout + c.rejected_nonfinite) as f32,
-            ),
-            ("policy_version", c.policy_version as f32),
-        ]);
-        let row = Row {
-            env_steps: self.state.env_steps,
-            updates: c.updates,
-            wall_s: self.wall(),
-            eval,
-            replay_size: self.learner.replay_len(),
-        };
-        self.metrics.write(&row, &self.means)?;
-        self.state.summary.observe(self.state.env_steps, &eval);
+        let eval = evaluate_policy(
+            &self.learner,
+            &mut self.eval_env,
+            self.cfg.run.eval_episodes,
+        )?;
         let episodes = self
             .stats
             .episodes
@@ -328,11 +303,23 @@ impl InProcess {
             .stats
             .successes
             .saturating_sub(self.stats_at_eval.successes);
-        let train_success = successes as f64 / episodes.max(1) as f64;
         self.stats_at_eval = self.stats.clone();
-        log_eval(&row, self.cfg.run.steps, &self.means, Some(train_success));
-        self.means.clear();
-        Ok(())
+        let c = self.learner.counters();
+        let at = EvalPoint {
+            env_steps: self.state.env_steps,
+            wall_s: self.wall(),
+            rejected: c.rejected_layout + c.rejected_nonfinite,
+            total_steps: self.cfg.run.steps,
+            train_success: Some(successes as f64 / episodes.max(1) as f64),
+        };
+        record_eval(
+            at,
+            eval,
+            &self.learner,
+            &mut self.metrics,
+            &mut self.state.summary,
+            &mut self.means,
+        )
     }
 
     /// Saves a checkpoint (the actor must be idle and at an episode boundary).

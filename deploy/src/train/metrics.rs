@@ -254,3 +254,60 @@ pub fn log_eval(row: &Row, total_steps: u64, means: &Means, train_success: Optio
         "eval"
     );
 }
+
+/// The deterministic evaluation of `learner`'s current policy on `env`
+/// (both trainers).
+pub fn evaluate_policy(
+    learner: &piper_learner::learner::Learner,
+    env: &mut piper_actor::env::fetch::FetchEnv,
+    episodes: usize,
+) -> Result<EvalResult> {
+    let mut policy =
+        piper_protocol::policy::Policy::new(learner.policy_spec(), learner.policy_weights())?;
+    Ok(piper_actor::eval::evaluate(env, &mut policy, episodes)?)
+}
+
+/// Where a run is when it evaluates.
+#[derive(Clone, Copy, Debug)]
+pub struct EvalPoint {
+    /// Transitions collected.
+    pub env_steps: u64,
+    /// Run wall time (s).
+    pub wall_s: f64,
+    /// Rejected transitions so far.
+    pub rejected: u64,
+    /// The run's `run.steps` (for the progress figure).
+    pub total_steps: u64,
+    /// Training-episode success since the last evaluation, if known.
+    pub train_success: Option<f64>,
+}
+
+/// Records one evaluation the same way in both trainers: the counters into
+/// `means`, a metrics.csv row, the summary, the tracing line; then clears
+/// `means` for the next interval.
+pub fn record_eval(
+    at: EvalPoint,
+    eval: EvalResult,
+    learner: &piper_learner::learner::Learner,
+    metrics: &mut MetricsCsv,
+    summary: &mut Summary,
+    means: &mut Means,
+) -> Result<()> {
+    let c = learner.counters();
+    means.add(&[
+        ("rejected", at.rejected as f32),
+        ("policy_version", c.policy_version as f32),
+    ]);
+    let row = Row {
+        env_steps: at.env_steps,
+        updates: c.updates,
+        wall_s: at.wall_s,
+        eval,
+        replay_size: learner.replay_len(),
+    };
+    metrics.write(&row, means)?;
+    summary.observe(at.env_steps, &eval);
+    log_eval(&row, at.total_steps, means, at.train_success);
+    means.clear();
+    Ok(())
+}

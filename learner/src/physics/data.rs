@@ -184,8 +184,11 @@ pub fn physics_batch(
         let mut goal = Vec::with_capacity(b * 3);
         let mut jp = nalgebra::Matrix3xX::zeros(nv);
         let mut jr = nalgebra::Matrix3xX::zeros(nv);
+        let mut q = vec![0.0f64; DOF];
         for t in ts {
-            let q: Vec<f64> = t.q.iter().map(|&v| f64::from(v)).collect();
+            for (d, &v) in q.iter_mut().zip(&t.q) {
+                *d = f64::from(v);
+            }
             let ok = kinematics::forward(&arm.model, &mut arm.data, &q).is_ok()
                 && jacobian::site(&arm.model, &arm.data, arm.grip_site, &mut jp, &mut jr).is_ok();
             let x = arm.data.site_xpos[arm.grip_site];
