@@ -9,9 +9,10 @@
 //! (AVX-512 kernels with the `x86-v4` feature, AVX2 otherwise), one thread.
 
 use crate::bench_cmd::load_average;
-use anyhow::{Result, bail};
+use anyhow::{Result, anyhow, bail};
 use piper_learner::config::{AlgoName, TrainConfig};
 use piper_learner::learner::{EnvDims, Learner};
+use piper_learner::physics::PhysicsConfig;
 use piper_protocol::transition::Transition;
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
@@ -39,6 +40,23 @@ pub struct UpdatesArgs {
     /// baseline, and report the overhead.
     #[arg(long)]
     physics: bool,
+    /// PIPER settings laid over the defaults, as TOML of the `[physics]`
+    /// table (e.g. `--physics-set 'pinn_every = 4'`); implies --physics.
+    #[arg(long)]
+    physics_set: Option<String>,
+}
+
+/// The default `[physics]` table with `set` (TOML) laid over it.
+fn physics_config(set: Option<&str>) -> Result<PhysicsConfig> {
+    let Some(set) = set else {
+        return Ok(PhysicsConfig::default());
+    };
+    let over: toml::Table =
+        toml::from_str(set).map_err(|e| anyhow!("--physics-set '{set}': {e}"))?;
+    let mut base = toml::Table::try_from(PhysicsConfig::default())?;
+    base.extend(over);
+    base.try_into()
+        .map_err(|e| anyhow!("--physics-set '{set}': {e}"))
 }
 
 #[derive(Serialize)]
@@ -51,6 +69,10 @@ struct Row {
     input_dim: usize,
     ms_per_update: Vec<f64>,
     median_ms: f64,
+    /// Process CPU time per update (the learner is one thread): what other
+    /// jobs on a shared machine disturb least.
+    cpu_ms_per_update: Vec<f64>,
+    median_cpu_ms: f64,
     updates_per_s: f64,
     batch_ms: f64,
     load_before: [f64; 3],
@@ -94,28 +116,67 @@ fn setup(name: &str) -> Result<(TrainConfig, EnvDims)> {
     Ok((cfg, dims))
 }
 
-fn fill(learner: &mut Learner, dims: EnvDims, n: usize) -> Result<()> {
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-    for i in 0..n {
-        let mut t = Transition::zeroed(dims.obs_dim, dims.action_dim);
-        t.episode = (i / 50) as u64;
-        t.step = (i % 50) as u32;
-        t.truncated = u8::from(i % 50 == 49);
-        for v in t.obs[..dims.obs_dim]
-            .iter_mut()
-            .chain(&mut t.next_obs[..dims.obs_dim])
-        {
-            *v = rng.random_range(-1.0..1.0);
+/// Random transitions of 50-step episodes; `next` keeps counting across
+/// calls, so the one transition added per timed update continues the open
+/// episode as training would (a new episode every 50 of them).
+struct Filler {
+    rng: rand_pcg::Pcg64,
+    next: u64,
+}
+
+impl Filler {
+    fn new() -> Filler {
+        Filler {
+            rng: rand_pcg::Pcg64::seed_from_u64(1),
+            next: 0,
         }
-        for v in t.action[..dims.action_dim].iter_mut() {
-            *v = rng.random_range(-1.0..1.0);
-        }
-        t.desired_goal = [rng.random(), rng.random(), rng.random()];
-        t.next_achieved_goal = [rng.random(), rng.random(), rng.random()];
-        t.reward = -1.0;
-        learner.ingest(&t)?;
     }
-    Ok(())
+
+    fn fill(&mut self, learner: &mut Learner, dims: EnvDims, n: usize) -> Result<()> {
+        for _ in 0..n {
+            let i = self.next;
+            self.next += 1;
+            let rng = &mut self.rng;
+            let mut t = Transition::zeroed(dims.obs_dim, dims.action_dim);
+            t.episode = i / 50;
+            t.step = (i % 50) as u32;
+            t.truncated = u8::from(i % 50 == 49);
+            for v in t.obs[..dims.obs_dim]
+                .iter_mut()
+                .chain(&mut t.next_obs[..dims.obs_dim])
+            {
+                *v = rng.random_range(-1.0..1.0);
+            }
+            for v in t.action[..dims.action_dim].iter_mut() {
+                *v = rng.random_range(-1.0..1.0);
+            }
+            t.desired_goal = [rng.random(), rng.random(), rng.random()];
+            t.next_achieved_goal = [rng.random(), rng.random(), rng.random()];
+            t.reward = -1.0;
+            learner.ingest(&t)?;
+        }
+        Ok(())
+    }
+}
+
+/// CPU time this process has used (ms).
+fn cpu_ms() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut sorted = v.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    sorted[sorted.len() / 2]
 }
 
 fn sparse(a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]) {
@@ -135,13 +196,15 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
             "piper bench updates: ms per update (replay sample + HER + upload + update), 1 thread"
         );
         println!(
-            "{:<12} {:>16} {:>6} {:>10} {:>10} {:>9} {:>10}",
-            "config", "hidden", "batch", "median ms", "updates/s", "batch ms", "load"
+            "{:<12} {:>16} {:>6} {:>10} {:>8} {:>10} {:>9} {:>10}",
+            "config", "hidden", "batch", "median ms", "cpu ms", "updates/s", "batch ms", "load"
         );
     }
+    let physics = physics_config(a.physics_set.as_deref())?;
     for name in &a.configs {
-        let (cfg, dims) = setup(name)?;
-        let variants: Vec<bool> = if a.physics {
+        let (mut cfg, dims) = setup(name)?;
+        cfg.physics = physics.clone();
+        let variants: Vec<bool> = if a.physics || a.physics_set.is_some() {
             vec![false, true]
         } else {
             vec![false]
@@ -160,8 +223,9 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
             if phys {
                 l.set_arm_model(crate::train::inproc::arm_model()?);
             }
-            fill(&mut l, dims, 100_000)?;
-            learners.push((phys, l, Vec::new()));
+            let mut filler = Filler::new();
+            filler.fill(&mut l, dims, 100_000)?;
+            learners.push((phys, l, filler, Vec::new(), Vec::new()));
         }
         let per = a.updates.unwrap_or(if cfg.run.algo == AlgoName::Tqc {
             30
@@ -169,39 +233,41 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
             300
         });
         let load_before = load_average();
-        for (_, l, _) in learners.iter_mut() {
+        for (_, l, filler, _, _) in learners.iter_mut() {
             for _ in 0..per.div_ceil(10).max(3) {
                 l.train(1);
-                fill(l, dims, 1)?;
+                filler.fill(l, dims, 1)?;
             }
         }
         // Alternate the variants repeat by repeat (same machine load).
         for _ in 0..a.repeats.max(1) {
-            for (_, l, ms) in learners.iter_mut() {
+            for (_, l, filler, ms, cpu) in learners.iter_mut() {
                 let t0 = Instant::now();
+                let c0 = cpu_ms();
                 for _ in 0..per {
                     l.train(1);
                     // One more transition makes the next update due (UTD 1).
-                    fill(l, dims, 1)?;
+                    filler.fill(l, dims, 1)?;
                 }
                 ms.push(t0.elapsed().as_secs_f64() * 1e3 / per as f64);
+                cpu.push((cpu_ms() - c0) / per as f64);
             }
         }
         let load_after = load_average();
-        let mut base_median = None;
-        for (phys, l, ms) in learners.iter_mut() {
+        let mut base = None;
+        for (phys, l, _, ms, cpu) in learners.iter_mut() {
             let t0 = Instant::now();
             for _ in 0..per {
                 let b = l.draw_batch();
                 std::hint::black_box(&b);
             }
             let batch_ms = t0.elapsed().as_secs_f64() * 1e3 / per as f64;
-            let mut sorted = ms.clone();
-            sorted.sort_by(f64::total_cmp);
-            let median = sorted[sorted.len() / 2];
-            let overhead = base_median.map(|b: f64| 100.0 * (median - b) / b);
+            let (median, median_cpu) = (median(ms), median(cpu));
+            let overhead = base.map(|(b, bc): (f64, f64)| {
+                (100.0 * (median - b) / b, 100.0 * (median_cpu - bc) / bc)
+            });
             if !*phys {
-                base_median = Some(median);
+                base = Some((median, median_cpu));
             }
             let row = Row {
                 config: name.clone(),
@@ -212,6 +278,8 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
                 input_dim: dims.obs_dim + 3,
                 ms_per_update: ms.clone(),
                 median_ms: median,
+                cpu_ms_per_update: cpu.clone(),
+                median_cpu_ms: median_cpu,
                 updates_per_s: 1e3 / median,
                 batch_ms,
                 load_before,
@@ -221,17 +289,18 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
                 println!("{}", serde_json::to_string(&row)?);
             } else {
                 println!(
-                    "{:<12} {:>16} {:>6} {:>10.2} {:>10.1} {:>9.3} {:>4.1}->{:<4.1} {}",
+                    "{:<12} {:>16} {:>6} {:>10.2} {:>8.2} {:>10.1} {:>9.3} {:>4.1}->{:<4.1} {}",
                     format!("{}{}", row.config, if *phys { "+piper" } else { "" }),
                     format!("{:?}", row.hidden),
                     row.batch,
                     row.median_ms,
+                    row.median_cpu_ms,
                     row.updates_per_s,
                     row.batch_ms,
                     row.load_before[0],
                     row.load_after[0],
                     overhead
-                        .map(|o| format!("overhead {o:+.1} %"))
+                        .map(|(o, oc)| format!("overhead {o:+.1} % wall, {oc:+.1} % cpu"))
                         .unwrap_or_default()
                 );
             }

@@ -40,6 +40,29 @@ impl InputNorm {
     }
 }
 
+/// One transition as an update reads it: the stored record, the goal it is
+/// trained with (HER may have relabelled it) and the reward for that goal.
+#[derive(Clone, Copy, Debug)]
+pub struct Row<'a> {
+    /// The stored transition.
+    pub t: &'a Transition,
+    /// The desired goal.
+    pub goal: &'a [f32; GOAL],
+    /// The reward.
+    pub reward: f32,
+}
+
+impl<'a> Row<'a> {
+    /// A transition with its own goal and reward (on-policy rollouts).
+    pub fn own(t: &'a Transition) -> Row<'a> {
+        Row {
+            t,
+            goal: &t.desired_goal,
+            reward: t.reward,
+        }
+    }
+}
+
 /// A batch as tensors on the plain device (autodiff modules accept them).
 #[derive(Clone, Debug)]
 pub struct TensorBatch {
@@ -59,15 +82,15 @@ pub struct TensorBatch {
     pub physics: Option<crate::physics::data::PhysicsBatch>,
 }
 
-/// Builds the tensors of `ts` (all of the run's `obs_dim` and `action_dim`).
-pub fn tensor_batch(
-    ts: &[Transition],
+/// Builds the tensors of `rows` (all of the run's `obs_dim` and `action_dim`).
+pub fn tensor_batch<'a>(
+    rows: impl ExactSizeIterator<Item = Row<'a>>,
     norm: &InputNorm,
     obs_dim: usize,
     action_dim: usize,
     device: &Device,
 ) -> TensorBatch {
-    let b = ts.len();
+    let b = rows.len();
     let input = obs_dim + GOAL;
     let mut raw = Vec::with_capacity(input);
     let mut x = Vec::with_capacity(b * input);
@@ -75,11 +98,11 @@ pub fn tensor_batch(
     let mut act = Vec::with_capacity(b * action_dim);
     let mut rew = Vec::with_capacity(b);
     let mut nd = Vec::with_capacity(b);
-    for t in ts {
-        norm.push(&t.obs[..obs_dim], &t.desired_goal, &mut raw, &mut x);
-        norm.push(&t.next_obs[..obs_dim], &t.desired_goal, &mut raw, &mut nx);
+    for Row { t, goal, reward } in rows {
+        norm.push(&t.obs[..obs_dim], goal, &mut raw, &mut x);
+        norm.push(&t.next_obs[..obs_dim], goal, &mut raw, &mut nx);
         act.extend_from_slice(&t.action[..action_dim]);
-        rew.push(t.reward);
+        rew.push(reward);
         nd.push(1.0 - f32::from(t.terminated));
     }
     let t2 = |v: Vec<f32>, d: usize| Tensor::<2>::from_data(TensorData::new(v, [b, d]), device);

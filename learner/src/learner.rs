@@ -14,7 +14,7 @@ use crate::algo::sac::Sac;
 use crate::algo::td3::Td3;
 use crate::algo::tqc::Tqc;
 use crate::algo::{ActorPenalty, CheckpointError, Common, Losses, OffPolicy};
-use crate::batch::{InputNorm, TensorBatch, tensor_batch};
+use crate::batch::{InputNorm, Row, TensorBatch, tensor_batch};
 use crate::config::{AlgoName, TrainConfig};
 use crate::nets::params::flat_params;
 use crate::noise::LearnerRng;
@@ -269,10 +269,15 @@ impl Learner {
                         &self.device,
                     );
                     let mut pinn = Losses::default();
+                    let rows = self.replay.rows(&self.sample);
+                    let take = match self.cfg.physics.batch_rows {
+                        0 => rows.len(),
+                        k => k.min(rows.len()),
+                    };
                     attach_physics(
                         &mut self.physics,
                         self.arm.as_mut(),
-                        &self.sample.transitions,
+                        rows.take(take),
                         1,
                         &mut batch,
                         &mut pinn,
@@ -303,7 +308,7 @@ impl Learner {
                         .map(|t| t.truncated != 0 || t.terminated != 0)
                         .collect();
                     let mut batch = tensor_batch(
-                        &roll,
+                        roll.iter().map(Row::own),
                         &norm,
                         self.dims.obs_dim,
                         self.dims.action_dim,
@@ -315,7 +320,7 @@ impl Learner {
                     attach_physics(
                         &mut self.physics,
                         self.arm.as_mut(),
-                        &roll,
+                        roll.iter().map(Row::own),
                         pinn_steps,
                         &mut batch,
                         &mut pinn,
@@ -347,7 +352,7 @@ impl Learner {
     ) -> TensorBatch {
         replay.sample(cfg.off_policy.batch_size, rng, sample);
         tensor_batch(
-            &sample.transitions,
+            replay.rows(sample),
             norm,
             dims.obs_dim,
             dims.action_dim,
@@ -507,10 +512,10 @@ impl Learner {
 /// PIPER's part of an update on `ts` (when physics is on): `pinn_steps` PINN
 /// steps on the batch's stored actions, their losses into `out`, and the
 /// physics tensors into `batch` for the actor penalty.
-fn attach_physics(
+fn attach_physics<'a>(
     physics: &mut Option<Physics>,
     arm: Option<&mut ArmModel>,
-    ts: &[Transition],
+    rows: impl ExactSizeIterator<Item = Row<'a>> + Clone,
     pinn_steps: usize,
     batch: &mut TensorBatch,
     out: &mut Losses,
@@ -519,7 +524,7 @@ fn attach_physics(
         return;
     };
     let [_, action_dim] = batch.action.dims();
-    let p = physics_batch(ts, action_dim, ph.has_object(), arm, &batch.x.device());
+    let p = physics_batch(rows, action_dim, ph.has_object(), arm, &batch.x.device());
     for _ in 0..pinn_steps {
         ph.train_pinn(batch, &p, out);
     }

@@ -10,6 +10,7 @@
 //! recomputed by the environment's batched reward function — what
 //! Stable-Baselines3's `HerReplayBuffer` does.
 
+use crate::batch::Row;
 use piper_protocol::transition::{GOAL, Transition, bytes};
 use rand::{Rng, RngExt};
 use std::collections::HashMap;
@@ -32,17 +33,22 @@ pub struct ReplayConfig {
     pub her_k: usize,
 }
 
-/// A sampled batch.
+/// A sampled batch: which stored transitions, the goal each is trained
+/// with and its reward. Nothing is copied out of the buffer; read the
+/// batch with [`Replay::rows`].
 #[derive(Clone, Debug, Default)]
 pub struct Batch {
-    /// The transitions, with `desired_goal` and `reward` relabelled.
-    pub transitions: Vec<Transition>,
+    /// Slot of each sampled transition.
+    pub slots: Vec<usize>,
+    /// The desired goal each is trained with (relabelled or its own).
+    pub goals: Vec<[f32; GOAL]>,
+    /// The reward for that goal.
+    pub rewards: Vec<f32>,
     /// Which of them were relabelled.
     pub relabelled: Vec<bool>,
     /// Reward-recomputation scratch, reused across samples.
     achieved: Vec<[f64; GOAL]>,
     desired: Vec<[f64; GOAL]>,
-    rewards: Vec<f32>,
 }
 
 /// The replay buffer.
@@ -206,8 +212,12 @@ impl Replay {
     /// Samples `n` transitions uniformly (over stored transitions), relabelling
     /// goals with HER 'future'. Empty if nothing is stored.
     pub fn sample(&self, n: usize, rng: &mut impl Rng, out: &mut Batch) {
-        out.transitions.clear();
+        out.slots.clear();
+        out.goals.clear();
         out.relabelled.clear();
+        out.achieved.clear();
+        out.desired.clear();
+        out.rewards.clear();
         if self.stored == 0 {
             return;
         }
@@ -219,9 +229,7 @@ impl Replay {
         };
         // Slots fill in order, so the filled ones are 0..filled.
         let filled = self.filled;
-        out.achieved.clear();
-        out.desired.clear();
-        while out.transitions.len() < n {
+        while out.slots.len() < n {
             // Uniform over transitions: draw a slot position, reject empty ones.
             let e = rng.random_range(0..filled);
             let len = self.lengths[e];
@@ -229,23 +237,39 @@ impl Replay {
             if t >= len {
                 continue;
             }
-            let mut tr = self.slots[e * m + t];
+            let tr = &self.slots[e * m + t];
             let relabel = rng.random::<f64>() < p_future;
-            if relabel {
+            let goal = if relabel {
                 let j = rng.random_range(t..len);
-                tr.desired_goal = self.slots[e * m + j].next_achieved_goal;
-            }
+                self.slots[e * m + j].next_achieved_goal
+            } else {
+                tr.desired_goal
+            };
             out.achieved.push(tr.next_achieved_goal.map(f64::from));
-            out.desired.push(tr.desired_goal.map(f64::from));
-            out.transitions.push(tr);
+            out.desired.push(goal.map(f64::from));
+            out.slots.push(e * m + t);
+            out.goals.push(goal);
             out.relabelled.push(relabel);
         }
-        out.rewards.clear();
         out.rewards.resize(n, 0.0);
         (self.reward)(&out.achieved, &out.desired, &mut out.rewards);
-        for (t, &r) in out.transitions.iter_mut().zip(&out.rewards) {
-            t.reward = r;
-        }
+    }
+
+    /// The rows of a batch [`Replay::sample`] drew from this buffer.
+    pub fn rows<'a>(
+        &'a self,
+        batch: &'a Batch,
+    ) -> impl ExactSizeIterator<Item = Row<'a>> + Clone + 'a {
+        batch
+            .slots
+            .iter()
+            .zip(&batch.goals)
+            .zip(&batch.rewards)
+            .map(|((&slot, goal), &reward)| Row {
+                t: &self.slots[slot],
+                goal,
+                reward,
+            })
     }
 }
 
@@ -371,7 +395,10 @@ mod tests {
         let (mut b1, mut b2) = (Batch::default(), Batch::default());
         r.sample(500, &mut rand_pcg::Pcg64::seed_from_u64(5), &mut b1);
         back.sample(500, &mut rand_pcg::Pcg64::seed_from_u64(5), &mut b2);
-        assert_eq!(b1.transitions, b2.transitions);
+        let rows = |r: &Replay, b: &Batch| -> Vec<(Transition, [f32; GOAL], f32)> {
+            r.rows(b).map(|x| (*x.t, *x.goal, x.reward)).collect()
+        };
+        assert_eq!(rows(&r, &b1), rows(&back, &b2));
         // The open episode survives: finishing it commits 50 steps.
         for t in episode(3, 9, 50).into_iter().skip(20) {
             back.push(t);
@@ -406,25 +433,24 @@ mod tests {
         r.sample(20_000, &mut rng, &mut b);
         let mut relabelled = 0;
         let mut successes = 0;
-        for (t, &rel) in b.transitions.iter().zip(&b.relabelled) {
+        for (row, &rel) in r.rows(&b).zip(&b.relabelled) {
+            let (t, goal) = (row.t, row.goal);
             if rel {
                 relabelled += 1;
                 // The new goal is a future achieved goal of the same episode.
-                assert_eq!(t.desired_goal[0], t.episode as f32);
-                assert!(t.desired_goal[1] >= t.step as f32 && t.desired_goal[1] < 50.0);
-                let expect = if t.desired_goal[1] == t.step as f32 {
-                    0.0
-                } else {
-                    -1.0
-                };
-                assert_eq!(t.reward, expect, "reward recomputed");
-                successes += usize::from(t.reward == 0.0);
+                assert_eq!(goal[0], t.episode as f32);
+                assert!(goal[1] >= t.step as f32 && goal[1] < 50.0);
+                let expect = if goal[1] == t.step as f32 { 0.0 } else { -1.0 };
+                assert_eq!(row.reward, expect, "reward recomputed");
+                successes += usize::from(row.reward == 0.0);
             } else {
-                assert_eq!(t.desired_goal, [100.0; 3]);
-                assert_eq!(t.reward, -1.0);
+                assert_eq!(*goal, [100.0; 3]);
+                assert_eq!(row.reward, -1.0);
             }
+            // The stored transition itself is untouched.
+            assert_eq!(t.desired_goal, [100.0; 3]);
         }
-        let frac = relabelled as f64 / b.transitions.len() as f64;
+        let frac = relabelled as f64 / b.slots.len() as f64;
         assert!((frac - 0.8).abs() < 0.01, "future_p = 0.8: {frac}");
         assert!(successes > 0);
     }
@@ -458,7 +484,7 @@ mod tests {
         let mut b = Batch::default();
         r.sample(500, &mut rand_pcg::Pcg64::seed_from_u64(1), &mut b);
         assert!(
-            b.transitions.iter().all(|t| t.episode >= 4),
+            r.rows(&b).all(|row| row.t.episode >= 4),
             "only the newest two episodes remain"
         );
     }

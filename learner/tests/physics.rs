@@ -5,6 +5,7 @@
 use burn::optim::GradientsParams;
 use burn::prelude::*;
 use piper_learner::algo::{ActorPenalty, Losses, scalar};
+use piper_learner::batch::Row;
 use piper_learner::batch::TensorBatch;
 use piper_learner::config::{AlgoName, TrainConfig};
 use piper_learner::learner::{EnvDims, Learner};
@@ -67,7 +68,7 @@ fn batch(ts: &[Transition], d: &Device) -> TensorBatch {
         reward: z(1),
         not_done: z(1),
         len: b,
-        physics: Some(physics_batch(ts, ACT, false, None, d)),
+        physics: Some(physics_batch(ts.iter().map(Row::own), ACT, false, None, d)),
     }
 }
 

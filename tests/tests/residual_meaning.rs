@@ -10,6 +10,7 @@ use nalgebra::{DMatrix, DVector};
 use piper_actor::env::control::ControlMode;
 use piper_actor::env::fetch::{EnvConfig, FetchEnv, Preset, ResetOverrides};
 use piper_actor::record::{Origin, record};
+use piper_learner::batch::Row;
 use piper_learner::physics::FETCH_TORQUE_SCALE;
 use piper_learner::physics::data::physics_batch;
 use piper_learner::physics::residual::residual;
@@ -44,7 +45,7 @@ fn true_forward_dynamics_zero_the_residual_for_any_action() {
     let ts = transitions("FetchPush-v4", ControlMode::Torque, 40);
     let d = Device::flex();
     let a_dim = DOF;
-    let p = physics_batch(&ts, a_dim, true, None, &d);
+    let p = physics_batch(ts.iter().map(Row::own), a_dim, true, None, &d);
     let inv: Vec<f32> = FETCH_TORQUE_SCALE.iter().map(|s| 1.0 / s).collect();
     let inv = Tensor::<2>::from_data(TensorData::new(inv, [1, DOF]), &d);
     let b = ts.len();

@@ -10,9 +10,10 @@
 //! Jacobian `J` `[B,3,n]` and the gripper's position and velocity terms when
 //! an arm model is given.
 
+use crate::batch::Row;
 use burn::prelude::*;
 use piper_oracle::{Data, Model, jacobian, kinematics};
-use piper_protocol::transition::{DOF, MAX_ACTION, Transition};
+use piper_protocol::transition::{DOF, MAX_ACTION};
 
 /// Physics tensors of a batch (plain device).
 #[derive(Clone, Debug)]
@@ -36,6 +37,11 @@ pub struct PhysicsBatch {
 }
 
 impl PhysicsBatch {
+    /// Rows (samples).
+    pub fn rows(&self) -> usize {
+        self.bias.dims()[0]
+    }
+
     /// The rows `idx` (PPO minibatches).
     pub fn select(&self, idx: Tensor<1, Int>) -> PhysicsBatch {
         let s2 = |t: &Tensor<2>| t.clone().select(0, idx.clone());
@@ -116,15 +122,15 @@ fn t2(v: Vec<f32>, rows: usize, cols: usize, d: &Device) -> Tensor<2> {
     Tensor::<2>::from_data(TensorData::new(v, [rows, cols]), d)
 }
 
-/// Builds the physics tensors of `ts`.
-pub fn physics_batch(
-    ts: &[Transition],
+/// Builds the physics tensors of `rows`.
+pub fn physics_batch<'a>(
+    rows: impl ExactSizeIterator<Item = Row<'a>> + Clone,
     action_dim: usize,
     has_object: bool,
     arm: Option<&mut ArmModel>,
     device: &Device,
 ) -> PhysicsBatch {
-    let b = ts.len();
+    let b = rows.len();
     let n = DOF;
     let mut mass = Vec::with_capacity(b * n * n);
     let mut a = Vec::with_capacity(b * n * action_dim);
@@ -134,7 +140,7 @@ pub fn physics_batch(
         Vec::with_capacity(b * n),
         Vec::with_capacity(b * n),
     );
-    for t in ts {
+    for Row { t, .. } in rows.clone() {
         mass.extend_from_slice(&t.mass);
         for r in 0..n {
             a.extend_from_slice(&t.a[r * MAX_ACTION..r * MAX_ACTION + action_dim]);
@@ -149,7 +155,7 @@ pub fn physics_batch(
         let mut acc = Vec::with_capacity(b * 3);
         let (mut m, mut mu, mut nrm, mut imp, mut grasped, mut touched) =
             (vec![], vec![], vec![], vec![], vec![], vec![]);
-        for t in ts {
+        for Row { t, .. } in rows.clone() {
             for k in 0..3 {
                 let v = (t.obs[14 + k] + t.obs[20 + k]) / DT;
                 let v2 = (t.next_obs[14 + k] + t.next_obs[20 + k]) / DT;
@@ -185,7 +191,7 @@ pub fn physics_batch(
         let mut jp = nalgebra::Matrix3xX::zeros(nv);
         let mut jr = nalgebra::Matrix3xX::zeros(nv);
         let mut q = vec![0.0f64; DOF];
-        for t in ts {
+        for Row { t, goal: g, .. } in rows {
             for (d, &v) in q.iter_mut().zip(&t.q) {
                 *d = f64::from(v);
             }
@@ -201,7 +207,7 @@ pub fn physics_batch(
                 }
                 drift.push(v as f32);
             }
-            goal.extend_from_slice(&t.desired_goal);
+            goal.extend_from_slice(g);
         }
         GripBatch {
             jac: Tensor::<3>::from_data(TensorData::new(jac, [b, 3, n]), device),

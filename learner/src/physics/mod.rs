@@ -53,6 +53,12 @@ pub struct PhysicsConfig {
     pub pinn_lr: f64,
     /// A PINN step every this many learner updates.
     pub pinn_every: u64,
+    /// Off-policy: the PINN step and the penalty use the first `batch_rows`
+    /// rows of each replay batch (0: all). Replay batches are independent
+    /// uniform draws, so these rows are a uniform subsample and both terms
+    /// stay unbiased estimates of the same expectations. PPO's rollout is
+    /// sorted by episode and always uses every row.
+    pub batch_rows: usize,
     /// λ ramps linearly from 0 over this many updates (0: no warm-up).
     pub warmup_updates: u64,
     /// Energy residual weight in the PINN loss; `None`: 1 for Push/Slide, 0 otherwise.
@@ -78,6 +84,7 @@ impl Default for PhysicsConfig {
             pinn_hidden: vec![384, 384],
             pinn_lr: 1e-3,
             pinn_every: 1,
+            batch_rows: 0,
             warmup_updates: 0,
             energy_weight: None,
             reach_weight: None,
@@ -264,8 +271,9 @@ impl Physics {
         self.family.has_object()
     }
 
-    fn x_obs(&self, batch: &TensorBatch) -> Tensor<2> {
-        batch.x.clone().slice(s![.., 0..self.obs_dim])
+    /// The observation part of the batch's first `rows` inputs.
+    fn x_obs(&self, batch: &TensorBatch, rows: usize) -> Tensor<2> {
+        batch.x.clone().slice(s![0..rows, 0..self.obs_dim])
     }
 
     /// Φ's prediction `(q̈̂ [B, n], â [B, 3] or None)` of `pinn` on `a`.
@@ -277,7 +285,8 @@ impl Physics {
     ) -> (Tensor<2>, Option<Tensor<2>>) {
         let device = batch.x.device();
         let (mu, sd) = target_scale(&self.targets, &device);
-        let phi = pinn.forward(self.x_obs(batch), action) * sd + mu;
+        let [rows, _] = action.dims();
+        let phi = pinn.forward(self.x_obs(batch, rows), action) * sd + mu;
         let qdd = phi.clone().slice(s![.., 0..DOF]);
         let acc = self
             .family
@@ -287,7 +296,7 @@ impl Physics {
     }
 
     /// One PINN step on the batch's stored actions (if due); its losses
-    /// go into `out`.
+    /// go into `out`. `p` describes the batch's first `p.rows()` rows.
     pub fn train_pinn(&mut self, batch: &TensorBatch, p: &PhysicsBatch, out: &mut Losses) {
         self.updates += 1;
         if !(self.updates - 1).is_multiple_of(self.cfg.pinn_every.max(1)) {
@@ -295,7 +304,9 @@ impl Physics {
         }
         let device = batch.x.device();
         let (mu, sd) = target_scale(&self.targets, &device);
-        let z = self.pinn.forward(self.x_obs(batch), batch.action.clone());
+        let rows = p.rows();
+        let action = head(&batch.action, rows);
+        let z = self.pinn.forward(self.x_obs(batch, rows), action.clone());
         let mut target = p.qdd_obs.clone();
         if let Some(o) = &p.object {
             target = Tensor::cat(vec![target, o.acc_obs.clone()], 1);
@@ -304,7 +315,7 @@ impl Physics {
         let data = (z.clone() - z_obs).square().mean();
         let phi = z * sd + mu;
         let qdd = phi.slice(s![.., 0..DOF]);
-        let r = residual::residual(p, qdd, batch.action.clone(), &self.inv_scale);
+        let r = residual::residual(p, qdd, action, &self.inv_scale);
         let res = r.clone().square().mean();
         let mut loss = data.clone() + res.clone().mul_scalar(self.weights.beta);
         if self.weights.energy != 0.0 {
@@ -371,6 +382,8 @@ impl ActorPenalty for Physics {
         if !self.weights.any() {
             return None;
         }
+        // The terms are estimated on the rows the physics batch describes.
+        let action = head(&action, p.rows());
         let (qdd, acc) = self.predict(&self.pinn_plain, batch, action.clone());
         let r = residual::residual(p, qdd.clone(), action.clone(), &self.inv_scale);
         // Telemetry: per-joint RMS residual and the total.
@@ -413,6 +426,15 @@ impl ActorPenalty for Physics {
         out.push("lambda", lambda);
         out.push("lambda_l_phys", scalar(weighted.clone().inner()));
         Some(weighted)
+    }
+}
+
+/// The first `rows` rows of `t` (`t` itself when it has no more).
+fn head(t: &Tensor<2>, rows: usize) -> Tensor<2> {
+    if t.dims()[0] > rows {
+        t.clone().slice(s![0..rows, ..])
+    } else {
+        t.clone()
     }
 }
 
