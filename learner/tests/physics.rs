@@ -356,3 +356,83 @@ fn lambda_zero_is_the_baseline_bit_for_bit_and_lambda_changes_it() {
         assert!(on.policy_weights().iter().all(|v| v.is_finite()), "{algo}");
     }
 }
+
+/// `physics.batch_rows`: a physics batch of the first k rows makes the
+/// penalty and the PINN step read exactly those rows of a larger batch —
+/// the same values, gradients and PINN parameters as a batch of only them.
+#[test]
+fn physics_terms_read_the_rows_the_physics_batch_describes() {
+    let d = Device::flex();
+    let ad = d.clone().autodiff();
+    let spec = PolicySpec {
+        kind: PolicyKind::Deterministic,
+        input_dim: IN,
+        hidden: vec![8],
+        action_dim: ACT,
+        obs_clip: 10.0,
+    };
+    let cfg = PhysicsConfig {
+        enabled: true,
+        lambda: Some(0.5),
+        pinn_hidden: vec![16],
+        reach_weight: Some(0.0),
+        ..PhysicsConfig::default()
+    };
+    let init = || {
+        seeded_init(&d, 9, || {
+            let policy = PolicyNet::new(&spec, 0.0, &ad);
+            let mut physics = Physics::new(&cfg, TaskFamily::Reach, false, OBS, ACT, &d);
+            for t in records(8) {
+                physics.observe(&t);
+            }
+            (policy, physics)
+        })
+    };
+    let ts = records(8);
+    let (k, whole) = (3, batch(&ts, &d));
+    let mut big = whole.clone();
+    big.physics = Some(physics_batch(
+        ts[..k].iter().map(Row::own),
+        ACT,
+        false,
+        None,
+        &d,
+    ));
+    let small = batch(&ts[..k], &d);
+    let mut values = Vec::new();
+    for b in [&big, &small] {
+        let (policy, mut physics) = init();
+        let mut out = Losses::default();
+        let loss = physics
+            .penalty(b, policy.deterministic(b.x.clone()), &mut out)
+            .expect("penalty on");
+        let grads = GradientsParams::from_grads(loss.clone().backward(), &policy);
+        let g: Vec<f32> = grads
+            .get::<2>(policy.mlp.layers[0].weight.id)
+            .expect("weight grad")
+            .into_data()
+            .iter::<f32>()
+            .collect();
+        let mut stored = b.clone();
+        stored.action = Tensor::<2>::from_data(
+            TensorData::new(
+                (0..b.len * ACT).map(|i| wave(i, 0.37) as f32).collect(),
+                [b.len, ACT],
+            ),
+            &d,
+        );
+        let p = b.physics.clone().expect("physics");
+        physics.train_pinn(&stored, &p, &mut out);
+        values.push((scalar(loss.inner()), g, flat_params(physics.pinn())));
+    }
+    assert_eq!(values[0].0, values[1].0, "penalty");
+    assert_eq!(values[0].1, values[1].1, "penalty gradient");
+    assert_eq!(values[0].2, values[1].2, "PINN after one step");
+    // …and they differ from the whole batch's.
+    let (policy, physics) = init();
+    let mut out = Losses::default();
+    let all = physics
+        .penalty(&whole, policy.deterministic(whole.x.clone()), &mut out)
+        .expect("penalty on");
+    assert_ne!(scalar(all.inner()), values[0].0);
+}
