@@ -46,9 +46,29 @@ pub struct Batch {
     pub rewards: Vec<f32>,
     /// Which of them were relabelled.
     pub relabelled: Vec<bool>,
-    /// Reward-recomputation scratch, reused across samples.
+    /// Scratch reused across samples: the slot whose achieved goal
+    /// relabels each row (`usize::MAX`: none) and the reward inputs.
+    achieved_from: Vec<usize>,
     achieved: Vec<[f64; GOAL]>,
     desired: Vec<[f64; GOAL]>,
+}
+
+/// Asks for the cache lines an update reads first from a stored record
+/// (header, observations, goals and action: its first 320 bytes).
+#[inline]
+fn prefetch(t: &Transition) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = (t as *const Transition).cast::<i8>();
+        for line in 0..5 {
+            // SAFETY: SSE is part of the x86_64 baseline, and a prefetch is a
+            // hint that never faults, whatever the address.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line)) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = t;
 }
 
 /// The replay buffer.
@@ -227,8 +247,12 @@ impl Replay {
         } else {
             1.0 - 1.0 / (1.0 + self.config.her_k as f64)
         };
-        // Slots fill in order, so the filled ones are 0..filled.
+        // Slots fill in order, so the filled ones are 0..filled. First all
+        // the draws (each record's first lines prefetched, so the misses of
+        // a batch scattered over the buffer overlap), then the reads.
         let filled = self.filled;
+        let future = &mut out.achieved_from;
+        future.clear();
         while out.slots.len() < n {
             // Uniform over transitions: draw a slot position, reject empty ones.
             let e = rng.random_range(0..filled);
@@ -237,19 +261,26 @@ impl Replay {
             if t >= len {
                 continue;
             }
-            let tr = &self.slots[e * m + t];
             let relabel = rng.random::<f64>() < p_future;
-            let goal = if relabel {
-                let j = rng.random_range(t..len);
-                self.slots[e * m + j].next_achieved_goal
+            let goal_slot = if relabel {
+                e * m + rng.random_range(t..len)
             } else {
-                tr.desired_goal
+                usize::MAX
+            };
+            prefetch(&self.slots[e * m + t]);
+            out.slots.push(e * m + t);
+            future.push(goal_slot);
+            out.relabelled.push(relabel);
+        }
+        for (&slot, &goal_slot) in out.slots.iter().zip(future.iter()) {
+            let tr = &self.slots[slot];
+            let goal = match goal_slot {
+                usize::MAX => tr.desired_goal,
+                j => self.slots[j].next_achieved_goal,
             };
             out.achieved.push(tr.next_achieved_goal.map(f64::from));
             out.desired.push(goal.map(f64::from));
-            out.slots.push(e * m + t);
             out.goals.push(goal);
-            out.relabelled.push(relabel);
         }
         out.rewards.resize(n, 0.0);
         (self.reward)(&out.achieved, &out.desired, &mut out.rewards);
