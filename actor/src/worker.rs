@@ -28,6 +28,9 @@ pub struct WorkerConfig {
     pub seed: u64,
     /// σ of the Gaussian exploration noise of deterministic policies.
     pub action_noise: f32,
+    /// With a policy, the probability of a uniformly random action instead
+    /// (ε-random exploration; 0 = never, and no draw is made for it).
+    pub random_eps: f32,
 }
 
 /// What an actor has done.
@@ -148,8 +151,15 @@ impl ActorWorker {
     }
 
     fn choose_actions(&mut self) -> Result<(), PolicyError> {
+        let eps = f64::from(self.cfg.random_eps);
         for (i, o) in self.obs.iter().enumerate() {
+            let random = eps > 0.0 && self.policy.is_some() && self.rng.random::<f64>() < eps;
             match &mut self.policy {
+                _ if random => {
+                    for a in &mut self.actions[i] {
+                        *a = self.rng.random_range(-1.0..1.0);
+                    }
+                }
                 None => {
                     for a in &mut self.actions[i] {
                         *a = self.rng.random_range(-1.0..1.0);
@@ -232,4 +242,57 @@ pub enum WorkerError {
     /// The policy could not be evaluated.
     #[error("policy: {0}")]
     Policy(#[from] PolicyError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::control::ControlMode;
+    use crate::env::fetch::Preset;
+    use piper_protocol::policy::PolicyKind;
+
+    /// Actions of 20 steps of a worker running a policy whose action is
+    /// always 0 (a deterministic head with zero weights), at `random_eps`.
+    fn actions(random_eps: f32) -> Vec<f32> {
+        let mut w = ActorWorker::new(WorkerConfig {
+            actor: 0,
+            n_envs: 1,
+            env: EnvConfig {
+                task: "FetchReach-v4".parse().expect("task id"),
+                control: ControlMode::Cartesian,
+                preset: Preset::Gymnasium,
+            },
+            seed: 3,
+            action_noise: 0.0,
+            random_eps,
+        })
+        .expect("worker");
+        let spec = PolicySpec {
+            kind: PolicyKind::Deterministic,
+            input_dim: 13,
+            hidden: vec![],
+            action_dim: 4,
+            obs_clip: 10.0,
+        };
+        let flat = vec![0.0; spec.flat_len()];
+        w.set_policy(&spec, 1, &flat).expect("policy");
+        let mut out = Vec::new();
+        for _ in 0..20 {
+            w.step(&mut out).expect("step");
+        }
+        out.iter().flat_map(|t| t.action[..4].to_vec()).collect()
+    }
+
+    #[test]
+    fn random_eps_replaces_that_share_of_policy_actions() {
+        assert!(actions(0.0).iter().all(|&a| a == 0.0), "the policy's 0");
+        let all = actions(1.0);
+        assert!(all.iter().all(|&a| a != 0.0 && a.abs() <= 1.0), "uniform");
+        let some = actions(0.5);
+        let random = some
+            .chunks(4)
+            .filter(|a| a.iter().any(|&v| v != 0.0))
+            .count();
+        assert!((4..=16).contains(&random), "about half of 20: {random}");
+    }
 }

@@ -180,6 +180,10 @@ pub struct OffPolicyConfig {
     pub tau: f64,
     /// HER relabelling ratio k ('future'); 0 disables HER.
     pub her_k: usize,
+    /// After the warm-up, the share of actions an actor draws uniformly at
+    /// random instead of from the policy (the ε-random exploration of
+    /// Plappert et al. 2018's DDPG+HER, which uses 0.3); 0 = off (SB3).
+    pub random_eps: f32,
 }
 
 impl Default for OffPolicyConfig {
@@ -192,6 +196,7 @@ impl Default for OffPolicyConfig {
             gradient_steps: 1,
             tau: 0.005,
             her_k: 4,
+            random_eps: 0.0,
         }
     }
 }

@@ -199,6 +199,7 @@ impl InProcess {
             env: env.clone(),
             seed: cfg.run.seed,
             action_noise: cfg.td3.action_noise,
+            random_eps: cfg.off_policy.random_eps,
         };
         let aspec = learner.policy_spec();
         let handle = std::thread::Builder::new()
