@@ -155,17 +155,7 @@ impl ActorWorker {
         for (i, o) in self.obs.iter().enumerate() {
             let random = eps > 0.0 && self.policy.is_some() && self.rng.random::<f64>() < eps;
             match &mut self.policy {
-                _ if random => {
-                    for a in &mut self.actions[i] {
-                        *a = self.rng.random_range(-1.0..1.0);
-                    }
-                }
-                None => {
-                    for a in &mut self.actions[i] {
-                        *a = self.rng.random_range(-1.0..1.0);
-                    }
-                }
-                Some(p) => {
+                Some(p) if !random => {
                     self.obs32.clear();
                     self.obs32.extend(o.observation.iter().map(|&v| v as f32));
                     let goal = o.desired_goal.map(|v| v as f32);
@@ -185,6 +175,12 @@ impl ActorWorker {
                     )?;
                     for (a, &v) in self.actions[i].iter_mut().zip(&self.action32) {
                         *a = f64::from(v);
+                    }
+                }
+                // The warm-up before the first weights, and ε-random actions.
+                _ => {
+                    for a in &mut self.actions[i] {
+                        *a = self.rng.random_range(-1.0..1.0);
                     }
                 }
             }

@@ -46,17 +46,10 @@ pub struct UpdatesArgs {
     physics_set: Option<String>,
 }
 
-/// The default `[physics]` table with `set` (TOML) laid over it.
+/// The `[physics]` table `set` (TOML; missing keys take their defaults).
 fn physics_config(set: Option<&str>) -> Result<PhysicsConfig> {
-    let Some(set) = set else {
-        return Ok(PhysicsConfig::default());
-    };
-    let over: toml::Table =
-        toml::from_str(set).map_err(|e| anyhow!("--physics-set '{set}': {e}"))?;
-    let mut base = toml::Table::try_from(PhysicsConfig::default())?;
-    base.extend(over);
-    base.try_into()
-        .map_err(|e| anyhow!("--physics-set '{set}': {e}"))
+    let set = set.unwrap_or("");
+    toml::from_str(set).map_err(|e| anyhow!("--physics-set '{set}': {e}"))
 }
 
 #[derive(Serialize)]

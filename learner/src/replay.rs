@@ -47,8 +47,8 @@ pub struct Batch {
     /// Which of them were relabelled.
     pub relabelled: Vec<bool>,
     /// Scratch reused across samples: the slot whose achieved goal
-    /// relabels each row (`usize::MAX`: none) and the reward inputs.
-    achieved_from: Vec<usize>,
+    /// relabels each row (if it is relabelled) and the reward inputs.
+    achieved_from: Vec<Option<usize>>,
     achieved: Vec<[f64; GOAL]>,
     desired: Vec<[f64; GOAL]>,
 }
@@ -262,11 +262,7 @@ impl Replay {
                 continue;
             }
             let relabel = rng.random::<f64>() < p_future;
-            let goal_slot = if relabel {
-                e * m + rng.random_range(t..len)
-            } else {
-                usize::MAX
-            };
+            let goal_slot = relabel.then(|| e * m + rng.random_range(t..len));
             prefetch(&self.slots[e * m + t]);
             out.slots.push(e * m + t);
             future.push(goal_slot);
@@ -275,8 +271,8 @@ impl Replay {
         for (&slot, &goal_slot) in out.slots.iter().zip(future.iter()) {
             let tr = &self.slots[slot];
             let goal = match goal_slot {
-                usize::MAX => tr.desired_goal,
-                j => self.slots[j].next_achieved_goal,
+                Some(j) => self.slots[j].next_achieved_goal,
+                None => tr.desired_goal,
             };
             out.achieved.push(tr.next_achieved_goal.map(f64::from));
             out.desired.push(goal.map(f64::from));
