@@ -38,21 +38,11 @@ fn main() {
         std::hint::black_box(crit.forward(x.clone(), a.clone()));
     });
     time("twin critic fwd+bwd", 1000, || {
-        let l = crit
-            .forward(x.clone(), a.clone())
-            .into_iter()
-            .map(|q| q.square().mean())
-            .reduce(|s, l| s + l)
-            .expect("2");
+        let l = crit.forward(x.clone(), a.clone()).square().mean();
         std::hint::black_box(GradientsParams::from_grads(l.backward(), &crit));
     });
     time("twin critic fwd+bwd+adam", 1000, || {
-        let l = crit_m
-            .forward(x.clone(), a.clone())
-            .into_iter()
-            .map(|q| q.square().mean())
-            .reduce(|s, l| s + l)
-            .expect("2");
+        let l = crit_m.forward(x.clone(), a.clone()).square().mean();
         let g = GradientsParams::from_grads(l.backward(), &crit_m);
         crit_m = opt.step(1e-3, crit_m.clone(), g);
     });

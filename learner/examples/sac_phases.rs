@@ -49,20 +49,20 @@ fn main() {
             .actor
             .valid()
             .sample_squashed(nx.clone(), normal(&mut rng, b, 4, &d));
-        let qn = nets.target.min(nx.clone(), an).expect("2");
+        let qn = nets.target.min(nx.clone(), an);
         let y = r.clone() + (qn - lpn.mul_scalar(alpha)).mul_scalar(0.95);
         lap(2, &mut t);
         let l = nets
             .critic
             .forward(x.clone(), act.clone())
-            .into_iter()
-            .map(|q| (q - y.clone()).square().mean())
-            .reduce(|s, l| s + l)
-            .expect("2");
+            .sub(y.clone().unsqueeze())
+            .square()
+            .mean()
+            .mul_scalar(2.0);
         lap(3, &mut t);
         nets.step_critic(l.mul_scalar(0.5), 1e-3);
         lap(4, &mut t);
-        let qpi = nets.critic.valid().min(x.clone(), a_pi).expect("2");
+        let qpi = nets.critic.valid().min(x.clone(), a_pi);
         let al = (logp.mul_scalar(alpha) - qpi).mean();
         lap(5, &mut t);
         nets.step_actor(al, 1e-3);

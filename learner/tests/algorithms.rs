@@ -24,7 +24,7 @@ fn tqc_truncation_keeps_the_smallest_pooled_quantiles() {
     // Two critics, M = 4, d = 1: pool 8, keep the 6 smallest, sorted.
     let q1 = mat(1, 4, vec![4.0, 0.0, 7.0, 2.0]);
     let q2 = mat(1, 4, vec![1.0, 9.0, 3.0, 5.0]);
-    let kept = host(truncated_pool(vec![q1, q2], 1));
+    let kept = host(truncated_pool(Tensor::cat(vec![q1, q2], 1), 2, 1));
     assert_eq!(kept, vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
 }
 
@@ -34,7 +34,7 @@ fn quantile_huber_loss_matches_a_host_reference() {
     let cur: Vec<f32> = (0..b * m).map(|i| (i as f32 * 0.7).sin() * 2.0).collect();
     let tgt: Vec<f32> = (0..b * t).map(|i| (i as f32 * 1.3).cos() * 1.5).collect();
     let got = scalar(quantile_huber_loss(
-        mat(b, m, cur.clone()),
+        mat(b, m, cur.clone()).unsqueeze(),
         mat(b, t, tgt.clone()),
     ));
     let mut want = 0.0f64;

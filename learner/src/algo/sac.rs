@@ -101,33 +101,21 @@ impl OffPolicy for Sac {
             .actor
             .valid()
             .sample_squashed(batch.next_x.clone(), normal(rng, b, a_dim, &device));
-        let q_next = self
-            .nets
-            .target
-            .min(batch.next_x.clone(), a_next)
-            .unwrap_or_else(|| logp_next.zeros_like());
+        let q_next = self.nets.target.min(batch.next_x.clone(), a_next);
         let soft_v = q_next - logp_next.mul_scalar(alpha);
         let y =
             batch.reward.clone() + (batch.not_done.clone() * soft_v).mul_scalar(self.common.gamma);
-        // 3. critic: ½ Σ_k E[(Q_k − y)²]
-        let critic_loss = self
+        // 3. critic: ½ Σ_k E[(Q_k − y)²] = ½ n · mean over (k, batch)
+        let q = self
             .nets
             .critic
-            .forward(batch.x.clone(), batch.action.clone())
-            .into_iter()
-            .map(|q| (q - y.clone()).square().mean())
-            .reduce(|s, l| s + l);
-        if let Some(loss) = critic_loss {
-            let v = self.nets.step_critic(loss.mul_scalar(0.5), lr);
-            out.push("critic_loss", v);
-        }
+            .forward(batch.x.clone(), batch.action.clone());
+        let n = q.dims()[0] as f64;
+        let critic_loss = (q - y.unsqueeze::<3>()).square().mean().mul_scalar(0.5 * n);
+        let v = self.nets.step_critic(critic_loss, lr);
+        out.push("critic_loss", v);
         // 4. actor: E[α log π − min_k Q_k] (+ penalty)
-        let q_pi = self
-            .nets
-            .critic
-            .valid()
-            .min(batch.x.clone(), a_pi.clone())
-            .unwrap_or_else(|| logp.zeros_like());
+        let q_pi = self.nets.critic.valid().min(batch.x.clone(), a_pi.clone());
         let actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
         self.nets
             .step_actor_with_penalty(actor_loss, batch, a_pi, penalty, &mut out, lr);

@@ -90,25 +90,18 @@ impl OffPolicy for Td3 {
             .mul_scalar(self.cfg.target_noise)
             .clamp(-c, c);
         let a_next = (self.actor_target.deterministic(batch.next_x.clone()) + eps).clamp(-1.0, 1.0);
-        let q_next = self
-            .nets
-            .target
-            .min(batch.next_x.clone(), a_next)
-            .unwrap_or_else(|| batch.reward.zeros_like());
+        let q_next = self.nets.target.min(batch.next_x.clone(), a_next);
         let y =
             batch.reward.clone() + (batch.not_done.clone() * q_next).mul_scalar(self.common.gamma);
-        // 3. critic: Σ_k E[(Q_k − y)²]
-        if let Some(loss) = self
+        // 3. critic: Σ_k E[(Q_k − y)²] = n · mean over (k, batch)
+        let q = self
             .nets
             .critic
-            .forward(batch.x.clone(), batch.action.clone())
-            .into_iter()
-            .map(|q| (q - y.clone()).square().mean())
-            .reduce(|s, l| s + l)
-        {
-            let v = self.nets.step_critic(loss, lr);
-            out.push("critic_loss", v);
-        }
+            .forward(batch.x.clone(), batch.action.clone());
+        let n = q.dims()[0] as f64;
+        let critic_loss = (q - y.unsqueeze::<3>()).square().mean().mul_scalar(n);
+        let v = self.nets.step_critic(critic_loss, lr);
+        out.push("critic_loss", v);
         self.updates += 1;
         // 4. delayed actor and targets
         if self
@@ -120,8 +113,7 @@ impl OffPolicy for Td3 {
                 .nets
                 .critic
                 .valid()
-                .first(batch.x.clone(), a_pi.clone())
-                .unwrap_or_else(|| batch.reward.zeros_like());
+                .first(batch.x.clone(), a_pi.clone());
             self.nets
                 .step_actor_with_penalty(q1.mean().neg(), batch, a_pi, penalty, &mut out, lr);
             self.nets.update_target(self.common.tau);

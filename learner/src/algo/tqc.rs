@@ -54,29 +54,31 @@ impl Default for TqcConfig {
     }
 }
 
-/// The quantile Huber loss of `current` `[B, M]` against `target` `[B, T]`
-/// (plain), averaged over B·M·T (`sum_over_quantiles = False`).
-pub fn quantile_huber_loss(current: Tensor<2>, target: Tensor<2>) -> Tensor<1> {
-    let [_, m] = current.dims();
+/// The quantile Huber loss of N critics' quantiles `current` `[N, B, M]`
+/// against `target` `[B, T]` (plain), averaged over N·B·M·T
+/// (`sum_over_quantiles = False`; the mean over critics of each critic's
+/// loss).
+pub fn quantile_huber_loss(current: Tensor<3>, target: Tensor<2>) -> Tensor<1> {
+    let [_, _, m] = current.dims();
     let device = current.device();
-    let delta = target.unsqueeze_dim::<3>(1) - current.unsqueeze_dim::<3>(2); // [B, M, T]
+    // [N, B, M, T]
+    let delta = target.unsqueeze_dims::<4>(&[0, 2]) - current.unsqueeze_dim::<4>(3);
     // ρ(u) = c (|u| − c/2) with c = min(|u|, 1): ½u² inside, |u| − ½ outside.
     let abs = delta.clone().abs();
     let c = abs.clone().clamp_max(1.0);
     let huber = c.clone() * (abs - c.mul_scalar(0.5));
     // |τ_j − 𝟙(u < 0)| carries no gradient: computed on the plain tensor.
     let taus: Vec<f32> = (0..m).map(|j| (j as f32 + 0.5) / m as f32).collect();
-    let tau = Tensor::<3>::from_data(TensorData::new(taus, [1, m, 1]), &device);
+    let tau = Tensor::<4>::from_data(TensorData::new(taus, [1, 1, m, 1]), &device);
     let below = delta.inner().lower_elem(0.0).float();
     let weight = (tau - below).abs();
     (huber * weight).mean()
 }
 
-/// Pools N critics' quantiles `[B, M]` each, sorts them per sample and keeps
-/// the smallest `N·(M − d)`: `[B, N(M − d)]`.
-pub fn truncated_pool(quantiles: Vec<Tensor<2>>, drop_per_net: usize) -> Tensor<2> {
-    let n = quantiles.len();
-    let pooled = Tensor::cat(quantiles, 1).sort(1);
+/// Sorts N critics' pooled quantiles `[B, N·M]` per sample and keeps the
+/// smallest `N·(M − d)`: `[B, N(M − d)]`.
+pub fn truncated_pool(pooled: Tensor<2>, n: usize, drop_per_net: usize) -> Tensor<2> {
+    let pooled = pooled.sort(1);
     let [_, total] = pooled.dims();
     let keep = total - n * drop_per_net;
     pooled.slice(s![.., 0..keep])
@@ -137,7 +139,8 @@ impl OffPolicy for Tqc {
             .valid()
             .sample_squashed(batch.next_x.clone(), normal(rng, b, a_dim, &device));
         let z = truncated_pool(
-            self.nets.target.forward(batch.next_x.clone(), a_next),
+            self.nets.target.pooled(batch.next_x.clone(), a_next),
+            self.nets.target.len(),
             self.cfg.top_quantiles_to_drop_per_net,
         ) - logp_next.mul_scalar(alpha);
         let y = batch.reward.clone() + (batch.not_done.clone() * z).mul_scalar(self.common.gamma);
@@ -146,24 +149,15 @@ impl OffPolicy for Tqc {
             .nets
             .critic
             .forward(batch.x.clone(), batch.action.clone());
-        let nc = current.len().max(1) as f64;
-        if let Some(loss) = current
-            .into_iter()
-            .map(|q| quantile_huber_loss(q, y.clone()))
-            .reduce(|s, l| s + l)
-        {
-            let v = self.nets.step_critic(loss.div_scalar(nc), lr);
-            out.push("critic_loss", v);
-        }
+        let v = self.nets.step_critic(quantile_huber_loss(current, y), lr);
+        out.push("critic_loss", v);
         // 4. actor on the mean of all quantiles
-        let q_pi = Tensor::cat(
-            self.nets
-                .critic
-                .valid()
-                .forward(batch.x.clone(), a_pi.clone()),
-            1,
-        )
-        .mean_dim(1);
+        let q_pi = self
+            .nets
+            .critic
+            .valid()
+            .pooled(batch.x.clone(), a_pi.clone())
+            .mean_dim(1);
         let actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
         self.nets
             .step_actor_with_penalty(actor_loss, batch, a_pi, penalty, &mut out, lr);
