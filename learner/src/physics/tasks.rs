@@ -167,4 +167,68 @@ mod tests {
         let jump = value(push(&poked, col(&[5.0, 0.0, 0.0], 3)));
         assert!(jump > 1.0, "{jump}");
     }
+
+    #[test]
+    fn slide_residual_vanishes_for_coulomb_sliding_and_impulse_balance() {
+        // Free sliding along +x at 0.5 m/s: Coulomb says â = −μg x̂.
+        let o = cube([0.5, 0.0, 0.0], [0.0; 3], 0.0);
+        assert!(value(slide(&o, col(&[-G, 0.0, 0.0], 3))) < 1e-8);
+        // Predicting no deceleration is off by exactly μg: r = 1.
+        let off = value(slide(&o, col(&[0.0; 3], 3)));
+        assert!((off - 1.0).abs() < 1e-4, "{off}");
+        // At impact: m â Δt = I − μNΔt v̂ balances.
+        let imp = [0.3f32, 0.0, 0.0];
+        let hit = cube([0.5, 0.0, 0.0], imp, 1.0);
+        let a = (imp[0] - 2.0 * G * DT) / (2.0 * DT);
+        assert!(value(slide(&hit, col(&[a, 0.0, 0.0], 3))) < 1e-8);
+        let wrong = value(slide(&hit, col(&[a + 1.0, 0.0, 0.0], 3)));
+        // r = m·1·Δt / (m v_ref) = 0.4, squared.
+        assert!((wrong - 0.16).abs() < 1e-4, "{wrong}");
+    }
+
+    #[test]
+    fn grasp_hinge_is_zero_when_friction_holds_the_object() {
+        let mut o = cube([0.0; 3], [0.0; 3], 1.0);
+        o.grasped = col(&[1.0], 1);
+        // Holding still needs m g = 19.62 N of friction: μ F_grip with the
+        // fingers closing with 10 N each (τ < 0 closes) holds it.
+        let held = value(grasp(&o, col(&[0.0; 3], 3), col(&[-10.0, -10.0], 2)));
+        assert_eq!(held, 0.0);
+        // Opening fingers (τ > 0) give no grip: h = 1.
+        let open = value(grasp(&o, col(&[0.0; 3], 3), col(&[5.0, 5.0], 2)));
+        assert!((open - 1.0).abs() < 1e-5, "{open}");
+        // 4.9 N per finger holds half the weight: h = ½.
+        let half = value(grasp(&o, col(&[0.0; 3], 3), col(&[-G / 2.0, -G / 2.0], 2)));
+        assert!((half - 0.25).abs() < 1e-5, "{half}");
+        // Not grasped: the term does not apply.
+        o.grasped = col(&[0.0], 1);
+        assert_eq!(
+            value(grasp(&o, col(&[0.0; 3], 3), col(&[5.0, 5.0], 2))),
+            0.0
+        );
+    }
+
+    #[test]
+    fn reach_term_is_the_predicted_next_distance_in_units_of_the_threshold() {
+        let dev = Device::flex();
+        // One joint per axis: J = I (3 × 3).
+        let jac = Tensor::<3>::from_data(
+            TensorData::new(
+                vec![1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                [1, 3, 3],
+            ),
+            &dev,
+        );
+        let grip = GripBatch {
+            jac,
+            drift: col(&[0.0; 3], 3),
+            goal: col(&[0.05, 0.0, 0.0], 3),
+        };
+        // q̈ that lands on the goal: ½Δt² q̈ = 0.05.
+        let on = 0.05 / (0.5 * DT * DT);
+        assert!(value(reach(&grip, col(&[on, 0.0, 0.0], 3))) < 1e-8);
+        // Standing still: one threshold away, L = 1.
+        let still = value(reach(&grip, col(&[0.0; 3], 3)));
+        assert!((still - 1.0).abs() < 1e-5, "{still}");
+    }
 }
