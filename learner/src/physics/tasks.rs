@@ -9,13 +9,15 @@
 //! - **Push** (friction work vs kinetic energy over a step, with the
 //!   predicted object acceleration â, `v' = v + âΔt`, `v̄ = v + ½âΔt`):
 //!   `r = [½m(‖v'‖² − ‖v‖²) − I·v̄ + μN‖v̄_xy‖Δt] / E`, where the robot
-//!   touches or the object moves. `E = m v_ref² + |I·v| + μN‖v_xy‖Δt`
-//!   (v_ref = 0.1 m/s; measured v, so E carries no gradient) is the energy
-//!   that flows in the step, so r is the *relative* imbalance, O(1) when the
-//!   prediction is as wrong as the flows are large. (Dividing by m v_ref²
-//!   alone made the term 100–300 on FetchPush, where a 2 kg cube pushed at
-//!   0.1 m/s loses 4 m v_ref² to friction each step, and it swamped the
-//!   actor loss: measured in session 3's PIPER-TQC Push runs.)
+//!   touches or the object moves. `E = m v_ref² + |ΔKE| + |I·v̄| +
+//!   μN‖v̄_xy‖Δt`, the same three flows of the *observed* step (observed
+//!   acceleration in v' and v̄; data only, so E carries no gradient) plus
+//!   m v_ref² (v_ref = 0.1 m/s), so r is the imbalance relative to the energy
+//!   that actually flowed: O(1) when the prediction is as wrong as the flows
+//!   are large. (Dividing by m v_ref² alone made the term 100–300 on
+//!   FetchPush, where a 2 kg cube pushed at 0.1 m/s loses 4 m v_ref² to
+//!   friction each step and impacts change its energy by more, and it
+//!   swamped the actor loss: session 3's PIPER-TQC Push runs.)
 //! - **Slide**: free sliding (no robot contact, ‖v_xy‖ > 1 cm/s) obeys Coulomb,
 //!   `r = (â_xy + μ g v_xy/‖v_xy‖) / (μ g)`; at impact (robot contact)
 //!   impulse–momentum, `r = (m â Δt − I + μNΔt v_xy/‖v_xy‖) / (m v_ref)`.
@@ -69,9 +71,16 @@ pub fn push(o: &ObjectBatch, acc: Tensor<2>) -> Tensor<1> {
         .mul_scalar(0.5);
     let work = (o.impulse.clone() * v_mid.clone()).sum_dim(1);
     let friction = o.friction.clone() * o.table_normal.clone() * norm_xy(v_mid).mul_scalar(DT);
+    // The observed step's flows (data only, no gradient).
+    let v_obs_next = v.clone() + o.acc_obs.clone().mul_scalar(DT);
+    let v_obs_mid = v.clone() + o.acc_obs.clone().mul_scalar(0.5 * DT);
     let flows = o.mass.clone().mul_scalar(V_REF * V_REF)
-        + (o.impulse.clone() * v.clone()).sum_dim(1).abs()
-        + o.friction.clone() * o.table_normal.clone() * norm_xy(v.clone()).mul_scalar(DT);
+        + (v_obs_next.square().sum_dim(1) - v.clone().square().sum_dim(1))
+            .mul(o.mass.clone())
+            .mul_scalar(0.5)
+            .abs()
+        + (o.impulse.clone() * v_obs_mid.clone()).sum_dim(1).abs()
+        + o.friction.clone() * o.table_normal.clone() * norm_xy(v_obs_mid).mul_scalar(DT);
     let r = (dke - work + friction) / flows.add_scalar(1e-9);
     let moving = norm_xy(v).greater_elem(1e-3).float();
     let mask = (moving + o.touched.clone()).clamp_max(1.0);
@@ -119,9 +128,14 @@ mod tests {
     /// One cube sample: mass 2 kg, μ 1, table normal m g, moving at `v`,
     /// pushed with impulse `imp`.
     fn cube(v: [f32; 3], imp: [f32; 3], touched: f32) -> ObjectBatch {
+        observed(v, [0.0; 3], imp, touched)
+    }
+
+    /// [`cube`] with the observed acceleration `acc`.
+    fn observed(v: [f32; 3], acc: [f32; 3], imp: [f32; 3], touched: f32) -> ObjectBatch {
         ObjectBatch {
             vel: col(&v, 3),
-            acc_obs: col(&[0.0; 3], 3),
+            acc_obs: col(&acc, 3),
             mass: col(&[2.0], 1),
             friction: col(&[1.0], 1),
             table_normal: col(&[2.0 * G], 1),
@@ -137,35 +151,37 @@ mod tests {
 
     #[test]
     fn push_residual_is_the_relative_energy_imbalance() {
-        // Sliding freely at 1 m/s along x: friction decelerates it by μg,
-        // and the Coulomb acceleration balances the energy over the step
+        // Observed: sliding freely at 1 m/s along x, decelerated by μg
         // (it does not stop within Δt).
-        let o = cube([1.0, 0.0, 0.0], [0.0; 3], 0.0);
-        let balanced = value(push(&o, col(&[-G, 0.0, 0.0], 3)));
+        let o = observed([1.0, 0.0, 0.0], [-G, 0.0, 0.0], [0.0; 3], 0.0);
+        // r for a predicted acceleration a along x, by hand.
         let energy = |a: f32| {
-            let (v, dt) = (1.0f32, DT);
-            let (vn, vm) = (v + a * dt, v + 0.5 * a * dt);
-            let r = 0.5 * 2.0 * (vn * vn - v * v) + 2.0 * G * vm.abs() * dt;
-            r / (2.0 * V_REF * V_REF + 2.0 * G * v * dt)
+            let (v, dt, m, mu_n) = (1.0f32, DT, 2.0f32, 2.0 * G);
+            let flow = |a: f32| {
+                let (vn, vm) = (v + a * dt, v + 0.5 * a * dt);
+                (0.5 * m * (vn * vn - v * v), mu_n * vm.abs() * dt)
+            };
+            let (dke, fric) = flow(a);
+            let (dke_obs, fric_obs) = flow(-G);
+            (dke + fric) / (m * V_REF * V_REF + dke_obs.abs() + fric_obs)
         };
-        assert!((balanced - energy(-G).powi(2)).abs() < 1e-5, "{balanced}");
-        assert!(
-            balanced < 1e-3,
-            "a balanced step has a small residual: {balanced}"
-        );
-        // Predicting no deceleration is wrong by the whole friction loss:
-        // r = μmg v Δt / (m v_ref² + μmg v Δt) ≈ 0.98.
+        // The Coulomb acceleration balances the energy.
+        let balanced = value(push(&o, col(&[-G, 0.0, 0.0], 3)));
+        assert!((balanced - energy(-G).powi(2)).abs() < 1e-6, "{balanced}");
+        assert!(balanced < 1e-6, "a balanced step: {balanced}");
+        // Predicting no deceleration misses the friction loss, about half
+        // of the flows (friction and kinetic energy): r ≈ 0.61.
         let coasting = value(push(&o, col(&[0.0; 3], 3)));
         assert!((coasting - energy(0.0).powi(2)).abs() < 1e-5, "{coasting}");
-        assert!(coasting > 0.3 && coasting < 1.0, "{coasting}");
+        assert!(coasting > 0.3 && coasting < 0.5, "{coasting}");
         // At rest, untouched: the term does not apply.
         let rest = cube([0.0; 3], [0.0; 3], 0.0);
         assert_eq!(value(push(&rest, col(&[5.0, 0.0, 0.0], 3))), 0.0);
-        // Touched at rest: a pushed cube that is predicted to jump gains
-        // energy nobody supplied (I·v̄ = 0 with I = 0).
+        // Touched but observed at rest, with no impulse: predicting motion
+        // creates energy nobody supplied, many times m v_ref².
         let poked = cube([0.0; 3], [0.0; 3], 1.0);
         let jump = value(push(&poked, col(&[5.0, 0.0, 0.0], 3)));
-        assert!(jump > 1.0, "{jump}");
+        assert!(jump > 10.0, "{jump}");
     }
 
     #[test]
