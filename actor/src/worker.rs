@@ -5,8 +5,14 @@
 //! Until it has weights the actor acts uniformly at random (the off-policy
 //! warm-up of `learning_starts` steps); afterwards it samples the policy's
 //! exploration distribution ([`piper_protocol::policy::Policy::explore`]).
+//! Optionally (`demo_share`), a share of episodes is instead driven by the
+//! task's scripted controller ([`crate::env::scripted`]) with Gaussian noise
+//! of σ [`DEMO_NOISE`] on its action: demonstrations mixed into the replay,
+//! as in Nair et al. 2018 ("Overcoming exploration in reinforcement learning
+//! with demonstrations"), decided at each episode's first step.
 
 use crate::env::fetch::{EnvConfig, EnvError, Observation};
+use crate::env::scripted::Scripted;
 use crate::env::vec_env::VecEnv;
 use crate::record::{Origin, record};
 use piper_protocol::policy::{Policy, PolicyError, PolicySpec, box_muller, policy_input};
@@ -31,7 +37,13 @@ pub struct WorkerConfig {
     /// With a policy, the probability of a uniformly random action instead
     /// (ε-random exploration; 0 = never, and no draw is made for it).
     pub random_eps: f32,
+    /// The probability that an episode is a scripted demonstration
+    /// (Cartesian control only; 0 = never, and no draw is made for it).
+    pub demo_share: f32,
 }
+
+/// σ of the Gaussian noise on a demonstration's actions.
+pub const DEMO_NOISE: f64 = 0.1;
 
 /// What an actor has done.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -42,6 +54,9 @@ pub struct WorkerStats {
     pub episodes: u64,
     /// Of which successful at their last step.
     pub successes: u64,
+    /// Of which scripted demonstrations.
+    #[serde(default)]
+    pub demos: u64,
 }
 
 /// The resumable part of an actor (at an episode boundary).
@@ -70,6 +85,8 @@ pub struct ActorWorker {
     eps: Vec<f32>,
     action32: Vec<f32>,
     actions: Vec<Vec<f64>>,
+    /// Per environment: the scripted controller driving its episode, if any.
+    demo: Vec<Option<Scripted>>,
 }
 
 /// The episode base seed of actor `actor` in a run seeded `seed`.
@@ -80,6 +97,13 @@ pub fn actor_seed(seed: u64, actor: u32) -> u64 {
 impl ActorWorker {
     /// An actor with its environments reset to their first episodes.
     pub fn new(cfg: WorkerConfig) -> Result<ActorWorker, EnvError> {
+        if cfg.demo_share > 0.0 && cfg.env.control.action_dim() != 4 {
+            return Err(EnvError::Input(format!(
+                "demo_share {}: scripted demonstrations need the Cartesian control mode, not '{}'",
+                cfg.demo_share,
+                cfg.env.control.name()
+            )));
+        }
         let mut envs = VecEnv::new(&cfg.env, cfg.n_envs)?;
         let obs = envs.reset(actor_seed(cfg.seed, cfg.actor))?;
         let a = envs.envs().first().map_or(0, |e| e.action_dim());
@@ -96,6 +120,7 @@ impl ActorWorker {
             eps: vec![0.0; a],
             action32: vec![0.0; a],
             actions: vec![vec![0.0; a]; cfg.n_envs],
+            demo: (0..cfg.n_envs).map(|_| None).collect(),
             cfg,
         })
     }
@@ -152,7 +177,21 @@ impl ActorWorker {
 
     fn choose_actions(&mut self) -> Result<(), PolicyError> {
         let eps = f64::from(self.cfg.random_eps);
+        let demo_share = f64::from(self.cfg.demo_share);
         for (i, o) in self.obs.iter().enumerate() {
+            if demo_share > 0.0 && self.steps_in_episode[i] == 0 {
+                self.demo[i] = (self.rng.random::<f64>() < demo_share)
+                    .then(|| Scripted::new(self.cfg.env.task.kind));
+            }
+            if let Some(script) = &mut self.demo[i] {
+                let a = script.act(o);
+                for (k, (out, v)) in self.actions[i].iter_mut().zip(a).enumerate() {
+                    let (n0, n1) = box_muller(1.0 - self.rng.random::<f64>(), self.rng.random());
+                    let n = if k % 2 == 0 { n0 } else { n1 };
+                    *out = (v + DEMO_NOISE * n).clamp(-1.0, 1.0);
+                }
+                continue;
+            }
             let random = eps > 0.0 && self.policy.is_some() && self.rng.random::<f64>() < eps;
             match &mut self.policy {
                 Some(p) if !random => {
@@ -215,6 +254,7 @@ impl ActorWorker {
             match r.reset_obs {
                 Some(first) => {
                     self.stats.episodes += 1;
+                    self.stats.demos += u64::from(self.demo[i].is_some());
                     self.stats.successes += u64::from(r.outcome.is_success);
                     self.steps_in_episode[i] = 0;
                     self.obs[i] = first;
@@ -250,22 +290,28 @@ mod tests {
     /// Actions of 20 steps of a worker running a policy whose action is
     /// always 0 (a deterministic head with zero weights), at `random_eps`.
     fn actions(random_eps: f32) -> Vec<f32> {
+        worker_actions("FetchReach-v4", random_eps, 0.0, 20)
+    }
+
+    /// Actions of `steps` steps of a zero-policy worker on `task`.
+    fn worker_actions(task: &str, random_eps: f32, demo_share: f32, steps: usize) -> Vec<f32> {
         let mut w = ActorWorker::new(WorkerConfig {
             actor: 0,
             n_envs: 1,
             env: EnvConfig {
-                task: "FetchReach-v4".parse().expect("task id"),
+                task: task.parse().expect("task id"),
                 control: ControlMode::Cartesian,
                 preset: Preset::Gymnasium,
             },
             seed: 3,
             action_noise: 0.0,
             random_eps,
+            demo_share,
         })
         .expect("worker");
         let spec = PolicySpec {
             kind: PolicyKind::Deterministic,
-            input_dim: 13,
+            input_dim: w.obs[0].observation.len() + 3,
             hidden: vec![],
             action_dim: 4,
             obs_clip: 10.0,
@@ -273,8 +319,11 @@ mod tests {
         let flat = vec![0.0; spec.flat_len()];
         w.set_policy(&spec, 1, &flat).expect("policy");
         let mut out = Vec::new();
-        for _ in 0..20 {
+        for _ in 0..steps {
             w.step(&mut out).expect("step");
+        }
+        if demo_share >= 1.0 {
+            assert_eq!(w.stats().demos, w.stats().episodes, "every episode a demo");
         }
         out.iter().flat_map(|t| t.action[..4].to_vec()).collect()
     }
@@ -290,5 +339,39 @@ mod tests {
             .filter(|a| a.iter().any(|&v| v != 0.0))
             .count();
         assert!((4..=16).contains(&random), "about half of 20: {random}");
+    }
+
+    #[test]
+    fn demo_episodes_follow_the_scripted_controller() {
+        // Push, every episode a demonstration: the scripted controller moves
+        // the grip (the zero policy would not), within noise of σ 0.1.
+        let demo = worker_actions("FetchPush-v4", 0.0, 1.0, 100);
+        let moving = demo
+            .chunks(4)
+            .filter(|a| a[..3].iter().any(|v| v.abs() > 0.3))
+            .count();
+        assert!(moving > 50, "scripted motion in {moving} of 100 steps");
+        assert!(demo.iter().all(|v| v.abs() <= 1.0));
+        // demo_share 0 draws nothing: the zero policy's actions exactly.
+        assert!(
+            worker_actions("FetchPush-v4", 0.0, 0.0, 100)
+                .iter()
+                .all(|&v| v == 0.0)
+        );
+        // Torque control has no scripted controller.
+        let err = ActorWorker::new(WorkerConfig {
+            actor: 0,
+            n_envs: 1,
+            env: EnvConfig {
+                task: "FetchPush-v4".parse().expect("task id"),
+                control: ControlMode::Torque,
+                preset: Preset::Gymnasium,
+            },
+            seed: 3,
+            action_noise: 0.0,
+            random_eps: 0.0,
+            demo_share: 0.5,
+        });
+        assert!(err.is_err());
     }
 }

@@ -184,6 +184,10 @@ pub struct OffPolicyConfig {
     /// random instead of from the policy (the ε-random exploration of
     /// Plappert et al. 2018's DDPG+HER, which uses 0.3); 0 = off (SB3).
     pub random_eps: f32,
+    /// The share of episodes an actor drives with the task's scripted
+    /// controller (plus Gaussian noise σ 0.1) instead of the policy:
+    /// demonstrations in the replay (Nair et al. 2018); 0 = off (SB3).
+    pub demo_share: f32,
 }
 
 impl Default for OffPolicyConfig {
@@ -197,6 +201,7 @@ impl Default for OffPolicyConfig {
             tau: 0.005,
             her_k: 4,
             random_eps: 0.0,
+            demo_share: 0.0,
         }
     }
 }
@@ -288,6 +293,12 @@ impl TrainConfig {
         }
         if self.off_policy.train_freq == 0 {
             return bad("off_policy.train_freq", "must be at least 1");
+        }
+        if !(0.0..=1.0).contains(&self.off_policy.random_eps) {
+            return bad("off_policy.random_eps", "must be in [0, 1]");
+        }
+        if !(0.0..=1.0).contains(&self.off_policy.demo_share) {
+            return bad("off_policy.demo_share", "must be in [0, 1]");
         }
         if !(0.0..=1.0).contains(&self.off_policy.tau) {
             return bad("off_policy.tau", "must be in [0, 1]");

@@ -200,6 +200,7 @@ impl InProcess {
             seed: cfg.run.seed,
             action_noise: cfg.td3.action_noise,
             random_eps: cfg.off_policy.random_eps,
+            demo_share: cfg.off_policy.demo_share,
         };
         let aspec = learner.policy_spec();
         let handle = std::thread::Builder::new()
