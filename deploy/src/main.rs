@@ -55,7 +55,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    tune_allocator();
+    piper_learner::alloc::tune_allocator();
     let cli = Cli::parse();
     LOG_JSON.store(cli.log_json, Ordering::Relaxed);
     init_logging(cli.log_json);
@@ -88,21 +88,5 @@ fn init_logging(json: bool) {
         builder.json().init();
     } else {
         builder.compact().init();
-    }
-}
-
-/// Keeps large freed blocks in glibc's heap instead of returning them to the
-/// kernel: burn allocates a fresh buffer per tensor op, and at TQC's sizes
-/// (e.g. the [512, 25, 46] quantile-loss tensors) every op otherwise pays an
-/// mmap, page faults and an munmap — measured 30 % of a reduced-TQC update
-/// (`piper bench updates --configs tqc_reduced` with and without).
-fn tune_allocator() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: mallopt only sets allocator parameters; called before any
-    // other thread exists.
-    unsafe {
-        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
-        libc::mallopt(libc::M_TRIM_THRESHOLD, 512 << 20);
-        libc::mallopt(libc::M_TOP_PAD, 64 << 20);
     }
 }

@@ -22,6 +22,7 @@ fn time(name: &str, n: usize, mut f: impl FnMut()) {
 }
 
 fn main() {
+    piper_learner::alloc::tune_allocator();
     let d = Device::flex();
     let ad = d.clone().autodiff();
     let b = 256;

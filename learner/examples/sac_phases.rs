@@ -8,6 +8,7 @@ use rand::SeedableRng;
 use std::time::Instant;
 
 fn main() {
+    piper_learner::alloc::tune_allocator();
     let d = Device::flex();
     let ad = d.clone().autodiff();
     let b = 256;

@@ -11,6 +11,7 @@
 //! of the `Device` the caller passes, not of this crate.
 
 pub mod algo;
+pub mod alloc;
 pub mod batch;
 pub mod config;
 pub mod learner;

@@ -1,0 +1,19 @@
+//! Allocator settings for the learner's process. Call [`tune_allocator`]
+//! first thing in `main`, before any other thread exists (the `piper` binary
+//! and the learner's examples do).
+
+/// Keeps large freed blocks in glibc's heap instead of returning them to the
+/// kernel: burn allocates a fresh buffer per tensor op, and at TQC's sizes
+/// (e.g. the [512, 25, 46] quantile-loss tensors) every op otherwise pays an
+/// mmap, page faults and an munmap — measured 30 % of a reduced-TQC update
+/// (`piper bench updates --configs tqc_reduced` with and without).
+pub fn tune_allocator() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets allocator parameters; called before any
+    // other thread exists.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 512 << 20);
+        libc::mallopt(libc::M_TOP_PAD, 64 << 20);
+    }
+}
