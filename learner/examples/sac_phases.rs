@@ -53,13 +53,7 @@ fn main() {
         let qn = nets.target.min(nx.clone(), an);
         let y = r.clone() + (qn - lpn.mul_scalar(alpha)).mul_scalar(0.95);
         lap(2, &mut t);
-        let l = nets
-            .critic
-            .forward(x.clone(), act.clone())
-            .sub(y.clone().unsqueeze())
-            .square()
-            .mean()
-            .mul_scalar(2.0);
+        let l = nets.critic.squared_error(x.clone(), act.clone(), y.clone());
         lap(3, &mut t);
         nets.step_critic(l.mul_scalar(0.5), 1e-3);
         lap(4, &mut t);

@@ -303,6 +303,15 @@ impl TrainConfig {
         if !(0.0..=1.0).contains(&self.off_policy.tau) {
             return bad("off_policy.tau", "must be in [0, 1]");
         }
+        for (field, n) in [
+            ("sac.n_critics", self.sac.n_critics),
+            ("td3.n_critics", self.td3.n_critics),
+            ("tqc.n_critics", self.tqc.n_critics),
+        ] {
+            if n == 0 {
+                return bad(field, "must be at least 1");
+            }
+        }
         if self.tqc.top_quantiles_to_drop_per_net >= self.tqc.n_quantiles {
             return bad(
                 "tqc.top_quantiles_to_drop_per_net",
@@ -347,5 +356,7 @@ mod tests {
     fn out_of_range_values_are_errors() {
         let err = TrainConfig::from_toml("[net]\ngamma = 1.5\n", "p").expect_err("gamma");
         assert!(err.to_string().contains("net.gamma"), "{err}");
+        let err = TrainConfig::from_toml("[tqc]\nn_critics = 0\n", "p").expect_err("critics");
+        assert!(err.to_string().contains("tqc.n_critics"), "{err}");
     }
 }

@@ -105,14 +105,12 @@ impl OffPolicy for Sac {
         let soft_v = q_next - logp_next.mul_scalar(alpha);
         let y =
             batch.reward.clone() + (batch.not_done.clone() * soft_v).mul_scalar(self.common.gamma);
-        // 3. critic: ½ Σ_k E[(Q_k − y)²] = ½ n · mean over (k, batch)
-        let q = self
+        // 3. critic: ½ Σ_k E[(Q_k − y)²]
+        let critic_loss = self
             .nets
             .critic
-            .forward(batch.x.clone(), batch.action.clone());
-        let n = q.dims()[0] as f64;
-        let critic_loss = (q - y.unsqueeze::<3>()).square().mean().mul_scalar(0.5 * n);
-        let v = self.nets.step_critic(critic_loss, lr);
+            .squared_error(batch.x.clone(), batch.action.clone(), y);
+        let v = self.nets.step_critic(critic_loss.mul_scalar(0.5), lr);
         out.push("critic_loss", v);
         // 4. actor: E[α log π − min_k Q_k] (+ penalty)
         let q_pi = self.nets.critic.valid().min(batch.x.clone(), a_pi.clone());

@@ -93,13 +93,11 @@ impl OffPolicy for Td3 {
         let q_next = self.nets.target.min(batch.next_x.clone(), a_next);
         let y =
             batch.reward.clone() + (batch.not_done.clone() * q_next).mul_scalar(self.common.gamma);
-        // 3. critic: Σ_k E[(Q_k − y)²] = n · mean over (k, batch)
-        let q = self
+        // 3. critic: Σ_k E[(Q_k − y)²]
+        let critic_loss = self
             .nets
             .critic
-            .forward(batch.x.clone(), batch.action.clone());
-        let n = q.dims()[0] as f64;
-        let critic_loss = (q - y.unsqueeze::<3>()).square().mean().mul_scalar(n);
+            .squared_error(batch.x.clone(), batch.action.clone(), y);
         let v = self.nets.step_critic(critic_loss, lr);
         out.push("critic_loss", v);
         self.updates += 1;

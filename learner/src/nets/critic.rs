@@ -29,8 +29,9 @@ pub struct Critics {
 }
 
 impl Critics {
-    /// `n` (≥ 1) critics of `input_dim + action_dim → hidden → outputs`,
-    /// drawn from `device`'s generator, layer by layer.
+    /// `n` critics of `input_dim + action_dim → hidden → outputs`, drawn
+    /// from `device`'s generator, layer by layer (`n = 0` builds one: the
+    /// configuration rejects 0 before this is reached).
     pub fn new(
         n: usize,
         input_dim: usize,
@@ -88,6 +89,14 @@ impl Critics {
         let q = self.forward(x, a);
         let [_, b, m] = q.dims();
         q.min_dim(0).reshape([b, m])
+    }
+
+    /// `Σ_k E_batch[(Q_k(x, a) − y)²]` against the target `y` `[B, outputs]`
+    /// (the twin-Q critic loss; SAC halves it).
+    pub fn squared_error(&self, x: Tensor<2>, a: Tensor<2>, y: Tensor<2>) -> Tensor<1> {
+        let q = self.forward(x, a);
+        let n = q.dims()[0] as f64;
+        (q - y.unsqueeze::<3>()).square().mean().mul_scalar(n)
     }
 
     /// The critics' outputs side by side, `[B, n · outputs]` (critic k's in
