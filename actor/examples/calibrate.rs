@@ -35,12 +35,11 @@ fn main() {
     .expect("env");
     let mut g = env.cartesian_gains();
     let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
-    g.kv = var("KV").unwrap_or(g.kv);
-    g.kappa = var("KAPPA").unwrap_or(g.kappa);
+    g.weld_timeconst = var("TC").unwrap_or(g.weld_timeconst);
+    g.omega_track = var("OMEGA_TRACK").unwrap_or(g.omega_track);
     g.epsilon = var("EPS").unwrap_or(g.epsilon);
     g.kn = var("KN").unwrap_or(g.kn);
     g.dn = var("DN").unwrap_or(g.dn);
-    g.kr = var("KR").unwrap_or(g.kr);
     g.finger_force = var("FF").unwrap_or(g.finger_force);
     g.finger_damping = var("FD").unwrap_or(g.finger_damping);
     env.set_cartesian_gains(g);

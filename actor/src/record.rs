@@ -57,6 +57,8 @@ pub fn record(
     copy(&mut t.bias, ann.bias.as_slice());
     copy(&mut t.gravity, ann.gravity.as_slice());
     copy(&mut t.c, ann.c.as_slice());
+    copy(&mut t.tau_rest, ann.tau_rest.as_slice());
+    t.free_dofs = ann.free_dofs.min(DOF) as u32;
     copy(&mut t.qdd_obs, ann.qdd_obs.as_slice());
     for r in 0..DOF.min(N) {
         for c in 0..DOF.min(N) {

@@ -78,6 +78,7 @@ fn setup(name: &str) -> Result<(TrainConfig, EnvDims)> {
         obs_dim: 10,
         action_dim: 4,
         max_episode_steps: 50,
+        free_dofs: 7,
     };
     let push = EnvDims {
         obs_dim: 25,

@@ -38,6 +38,8 @@ pub struct EnvDims {
     pub action_dim: usize,
     /// Episode length.
     pub max_episode_steps: usize,
+    /// Robot dofs that move (the transition records' `free_dofs`).
+    pub free_dofs: usize,
 }
 
 /// Counters of a run (saved with checkpoints).
@@ -117,8 +119,7 @@ impl Learner {
                     &cfg.physics,
                     TaskFamily::from_task(&cfg.run.task),
                     cfg.run.algo == AlgoName::Ppo,
-                    dims.obs_dim,
-                    dims.action_dim,
+                    (dims.obs_dim, dims.action_dim, dims.free_dofs),
                     &device,
                 )
             });
@@ -524,7 +525,14 @@ fn attach_physics<'a>(
         return;
     };
     let [_, action_dim] = batch.action.dims();
-    let p = physics_batch(rows, action_dim, ph.has_object(), arm, &batch.x.device());
+    let p = physics_batch(
+        rows,
+        action_dim,
+        ph.free_dofs(),
+        ph.has_object(),
+        arm,
+        &batch.x.device(),
+    );
     for _ in 0..pinn_steps {
         ph.train_pinn(batch, &p, out);
     }

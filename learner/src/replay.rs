@@ -3,7 +3,7 @@
 //! Episodes are stored whole (a transition becomes sampleable when its
 //! episode ends) in a ring of fixed-size [`Transition`] slots, `max_len`
 //! slots per episode, so memory is bounded by `capacity × 1 216 bytes`
-//! (1e6 transitions ≈ 1.2 GB). Goals are relabelled at sample time with the
+//! (1e6 transitions ≈ 1.26 GB). Goals are relabelled at sample time with the
 //! `future` strategy: with probability `1 − 1/(1 + k)` (k = 4 → 0.8) the
 //! desired goal of a sampled step t is replaced by the achieved goal after a
 //! uniformly drawn step j ∈ [t, T) of the same episode, and the reward is
@@ -507,7 +507,7 @@ mod tests {
             }
         }
         assert_eq!(r.len(), 100, "two episode slots");
-        assert_eq!(r.capacity_bytes(), 100 * 1216);
+        assert_eq!(r.capacity_bytes(), 100 * 1256);
         let mut b = Batch::default();
         r.sample(500, &mut rand_pcg::Pcg64::seed_from_u64(1), &mut b);
         assert!(

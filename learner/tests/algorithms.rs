@@ -168,6 +168,7 @@ fn learner(algo: AlgoName) -> Learner {
         obs_dim: 10,
         action_dim: 4,
         max_episode_steps: 50,
+        free_dofs: 7,
     };
     Learner::new(&cfg, dims, Box::new(sparse))
 }

@@ -68,7 +68,14 @@ fn batch(ts: &[Transition], d: &Device) -> TensorBatch {
         reward: z(1),
         not_done: z(1),
         len: b,
-        physics: Some(physics_batch(ts.iter().map(Row::own), ACT, false, None, d)),
+        physics: Some(physics_batch(
+            ts.iter().map(Row::own),
+            ACT,
+            DOF,
+            false,
+            None,
+            d,
+        )),
     }
 }
 
@@ -207,7 +214,7 @@ fn physics_gradient_equals_finite_differences_and_the_closed_form() {
     let (policy, physics) = seeded_init(&d, 5, || {
         let policy = PolicyNet::new(&spec, 0.0, &ad);
         flat_params(&policy);
-        let physics = Physics::new(&cfg, TaskFamily::Reach, false, OBS, ACT, &d);
+        let physics = Physics::new(&cfg, TaskFamily::Reach, false, (OBS, ACT, DOF), &d);
         (policy, physics)
     });
     let ts = records(6);
@@ -306,6 +313,7 @@ fn learner(algo: AlgoName, physics: Option<f32>) -> Learner {
         obs_dim: OBS,
         action_dim: ACT,
         max_episode_steps: 50,
+        free_dofs: DOF,
     };
     Learner::new(&cfg, dims, Box::new(sparse))
 }
@@ -381,7 +389,7 @@ fn physics_terms_read_the_rows_the_physics_batch_describes() {
     let init = || {
         seeded_init(&d, 9, || {
             let policy = PolicyNet::new(&spec, 0.0, &ad);
-            let mut physics = Physics::new(&cfg, TaskFamily::Reach, false, OBS, ACT, &d);
+            let mut physics = Physics::new(&cfg, TaskFamily::Reach, false, (OBS, ACT, DOF), &d);
             for t in records(8) {
                 physics.observe(&t);
             }
@@ -394,6 +402,7 @@ fn physics_terms_read_the_rows_the_physics_batch_describes() {
     big.physics = Some(physics_batch(
         ts[..k].iter().map(Row::own),
         ACT,
+        DOF,
         false,
         None,
         &d,

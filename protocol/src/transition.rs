@@ -7,7 +7,7 @@
 //! [`Transition::validate`] checks them and every value at the boundary.
 
 /// Layout version: bump whenever a field changes.
-pub const LAYOUT_VERSION: u32 = 1;
+pub const LAYOUT_VERSION: u32 = 2;
 /// Largest observation.
 pub const MAX_OBS: usize = 25;
 /// Goal size.
@@ -53,6 +53,10 @@ pub struct Transition {
     pub episode: u64,
     /// Step within the episode (0-based).
     pub step: u32,
+    /// Robot dofs that move: the first `free_dofs` of the [`DOF`] (7 arm
+    /// joints when the task locks the fingers, 9 otherwise). The rows and
+    /// columns of the others are 0 in every physics field.
+    pub free_dofs: u32,
     /// 1 if the episode ended by time limit after this step.
     pub truncated: u8,
     /// 1 if the episode terminated (never for Fetch).
@@ -81,7 +85,8 @@ pub struct Transition {
     pub qd: [f32; DOF],
     /// M(q_t) incl. armature, row-major.
     pub mass: [f32; DOF * DOF],
-    /// b = C q̇ + G − τ_passive − τ_ext at s_t.
+    /// b over the step: C q̇ + G (mean of s_t and s_{t+1}) − τ_passive (step
+    /// mean) − τ_ext (contact torques, step mean).
     pub bias: [f32; DOF],
     /// G(q_t).
     pub gravity: [f32; DOF],
@@ -89,6 +94,9 @@ pub struct Transition {
     pub a: [f32; DOF * MAX_ACTION],
     /// c of τ = A a + c.
     pub c: [f32; DOF],
+    /// τ̄ − (A a + c): the applied mean torque τ̄ beyond the affine part (the
+    /// controller's feedback; 0 in torque mode).
+    pub tau_rest: [f32; DOF],
     /// (q̇_{t+1} − q̇_t)/Δt.
     pub qdd_obs: [f32; DOF],
     /// Contact quantities.
@@ -140,6 +148,7 @@ impl Transition {
             env: 0,
             episode: 0,
             step: 0,
+            free_dofs: DOF as u32,
             truncated: 0,
             terminated: 0,
             is_success: 0,
@@ -158,6 +167,7 @@ impl Transition {
             gravity: [0.0; DOF],
             a: [0.0; DOF * MAX_ACTION],
             c: [0.0; DOF],
+            tau_rest: [0.0; DOF],
             qdd_obs: [0.0; DOF],
             contact: Contact::default(),
         }
@@ -184,6 +194,13 @@ impl Transition {
                 });
             }
         }
+        if self.free_dofs == 0 || self.free_dofs as usize > DOF {
+            return Err(TransitionError::Dimension {
+                field: "free_dofs",
+                expected: DOF as u32,
+                got: self.free_dofs,
+            });
+        }
         if action_dim > MAX_ACTION {
             return Err(TransitionError::Dimension {
                 field: "action_dim",
@@ -202,7 +219,7 @@ impl Transition {
             c.object_mass,
             c.friction,
         ];
-        let fields: [(&'static str, &[f32]); 16] = [
+        let fields: [(&'static str, &[f32]); 17] = [
             ("reward", std::slice::from_ref(&self.reward)),
             ("obs", &self.obs[..obs_dim]),
             ("next_obs", &self.next_obs[..obs_dim]),
@@ -217,6 +234,7 @@ impl Transition {
             ("gravity", &self.gravity),
             ("a", &self.a),
             ("c", &self.c),
+            ("tau_rest", &self.tau_rest),
             ("qdd_obs", &self.qdd_obs),
             ("contact", &contact),
         ];
@@ -237,10 +255,10 @@ impl Transition {
 /// the replay buffer): [`BYTES`] bytes, no padding, independent of the
 /// in-memory layout.
 pub mod bytes {
-    use super::{Contact, Transition};
+    use super::{Contact, DOF, Transition};
 
     /// Encoded size of one record.
-    pub const BYTES: usize = 6 * 4 + 8 + 4 + 4 + 4 + 4 * (292);
+    pub const BYTES: usize = 6 * 4 + 8 + 4 + 4 + 4 + 4 + 4 * (292 + DOF);
 
     struct W<'a>(&'a mut Vec<u8>);
     impl W<'_> {
@@ -288,6 +306,7 @@ pub mod bytes {
         }
         w.0.extend_from_slice(&t.episode.to_le_bytes());
         w.u32(t.step);
+        w.u32(t.free_dofs);
         w.0.extend_from_slice(&[t.truncated, t.terminated, t.is_success, t._pad]);
         w.f32s(&[t.reward]);
         for a in [
@@ -304,6 +323,7 @@ pub mod bytes {
             &t.gravity,
             &t.a,
             &t.c,
+            &t.tau_rest,
             &t.qdd_obs,
         ] {
             w.f32s(a);
@@ -330,6 +350,7 @@ pub mod bytes {
         t.env = r.u32();
         t.episode = u64::from_le_bytes(r.take::<8>());
         t.step = r.u32();
+        t.free_dofs = r.u32();
         let [tr, te, su, pad] = r.take::<4>();
         (t.truncated, t.terminated, t.is_success, t._pad) = (tr, te, su, pad);
         let mut reward = [0.0];
@@ -348,6 +369,7 @@ pub mod bytes {
         r.f32s(&mut t.gravity);
         r.f32s(&mut t.a);
         r.f32s(&mut t.c);
+        r.f32s(&mut t.tau_rest);
         r.f32s(&mut t.qdd_obs);
         let mut c = [0.0f32; 8];
         r.f32s(&mut c);
@@ -377,6 +399,8 @@ pub mod bytes {
             }
             t.mass[80] = 3.25;
             t.qdd_obs[8] = -7.0;
+            t.free_dofs = 7;
+            t.tau_rest[4] = 2.5;
             t.contact.friction = 0.5;
             t.contact.robot_object_impulse[2] = 1e-3;
             let mut b = Vec::new();
@@ -394,8 +418,8 @@ mod tests {
 
     #[test]
     fn size_is_fixed_and_documented() {
-        // 1 216 bytes: one replay slot and one shared-memory sample (1e6 = 1.2 GB).
-        assert_eq!(std::mem::size_of::<Transition>(), 1216);
+        // 1 256 bytes: one replay slot and one shared-memory sample (1e6 = 1.26 GB).
+        assert_eq!(std::mem::size_of::<Transition>(), 1256);
         assert_eq!(std::mem::align_of::<Transition>(), 8);
     }
 

@@ -45,31 +45,34 @@ fn true_forward_dynamics_zero_the_residual_for_any_action() {
     let ts = transitions("FetchPush-v4", ControlMode::Torque, 40);
     let d = Device::flex();
     let a_dim = DOF;
-    let p = physics_batch(ts.iter().map(Row::own), a_dim, true, None, &d);
-    let inv: Vec<f32> = FETCH_TORQUE_SCALE.iter().map(|s| 1.0 / s).collect();
-    let inv = Tensor::<2>::from_data(TensorData::new(inv, [1, DOF]), &d);
+    // The residual covers the free dofs only (Push locks the fingers).
+    let n = ts[0].free_dofs as usize;
+    let p = physics_batch(ts.iter().map(Row::own), a_dim, n, true, None, &d);
+    let inv: Vec<f32> = FETCH_TORQUE_SCALE[..n].iter().map(|s| 1.0 / s).collect();
+    let inv = Tensor::<2>::from_data(TensorData::new(inv, [1, n]), &d);
     let b = ts.len();
     for trial in 0..3 {
         // Any action, not the stored one.
         let acts: Vec<f32> = (0..b * a_dim)
             .map(|i| wave(i + 1000 * trial, 0.37) as f32)
             .collect();
-        let mut qdd = Vec::with_capacity(b * DOF);
+        let mut qdd = Vec::with_capacity(b * n);
         for (s, t) in ts.iter().enumerate() {
-            let m = DMatrix::from_fn(DOF, DOF, |r, c| f64::from(t.mass[r * DOF + c]));
-            let tau = DVector::from_fn(DOF, |r, _| {
+            let m = DMatrix::from_fn(n, n, |r, c| f64::from(t.mass[r * DOF + c]));
+            let tau = DVector::from_fn(n, |r, _| {
                 f64::from(t.c[r])
+                    + f64::from(t.tau_rest[r])
                     + (0..a_dim)
                         .map(|k| {
                             f64::from(t.a[r * MAX_ACTION + k]) * f64::from(acts[s * a_dim + k])
                         })
                         .sum::<f64>()
             });
-            let rhs = tau - DVector::from_fn(DOF, |r, _| f64::from(t.bias[r]));
+            let rhs = tau - DVector::from_fn(n, |r, _| f64::from(t.bias[r]));
             let x = m.clone().lu().solve(&rhs).expect("M is invertible");
             qdd.extend(x.iter().map(|&v| v as f32));
         }
-        let qdd = Tensor::<2>::from_data(TensorData::new(qdd, [b, DOF]), &d);
+        let qdd = Tensor::<2>::from_data(TensorData::new(qdd, [b, n]), &d);
         let a = Tensor::<2>::from_data(TensorData::new(acts, [b, a_dim]), &d);
         let r: Vec<f32> = residual(&p, qdd, a, &inv)
             .into_data()

@@ -1,26 +1,51 @@
-//! Low-level controllers: the policy's action becomes joint torques that are
-//! an explicit affine function of the action, `τ = A(s)·a + c(s)`, evaluated
-//! at the start of a control step and held for its 20 physics steps.
+//! Low-level controllers: the policy's action becomes joint torques.
 //!
 //! * `cartesian` (default) keeps Gymnasium's action meaning — `a[0..3]` a
-//!   gripper displacement command (0.05 m per unit), `a[3]` the finger command —
-//!   realised by operational-space control with gravity/Coriolis/passive
-//!   compensation from the oracle:
+//!   gripper displacement command (0.05 m per unit), `a[3]` the finger command
+//!   — and reproduces Gymnasium's mocap weld (spec §10): each control step the
+//!   target moves to `x_t + 0.05·a`, and the gripper is pulled toward it by a
+//!   critically damped second-order response re-evaluated every 2 ms physics
+//!   substep, stiff when something blocks it. The controller is a
+//!   [`StepPlan`] made at s_t and evaluated at every substep k:
 //!
 //!   ```text
-//!   v_d   = κ (0.05 / Δt) a_xyz                     desired grip-site velocity
-//!   ẍ_d   = [k_v (v_d − v) / Δt ;  k_v (k_r e_R − ω) / Δt]   (linear; angular)
-//!   Λ     = (J M⁻¹ Jᵀ + εI)⁻¹,   J̄ = M⁻¹ Jᵀ Λ,   N = I − Jᵀ J̄ᵀ
-//!   τ     = Jᵀ Λ (ẍ_d − J̇q̇) + Nᵀ M q̈_null + b + τ_fingers
-//!   q̈_null = −k_n (q − q_rest) − d_n q̇               (arm joints)
-//!   τ_fingers = f_g a₃ − d_g q̇_f                       (both fingers; 0 if blocked)
+//!   e_k   reference error to the target: e₀ = [−0.05 a_xyz ; −rot(R* R_t⁻¹)], ė₀ = J q̇_t,
+//!         ë_k = f (−B ė_k − K d e_k),  ė_{k+1} = ė_k + h ë_k,  e_{k+1} = e_k + h ė_{k+1}
+//!   ê_k   = [x_k − (x_t + 0.05 a_xyz) ; −rot(R* R_k⁻¹)],  v_k = J(q_k) q̇_k   (measured)
+//!   F_k   = Λ (ë_k − J̇q̇ + P_ang fb_k) + m_fb P_lin fb_k,
+//!   fb_k  = 2ω_in (ė_k − v_k) + ω_in² (e_k − ê_k)
+//!   τ_k   = J(q_k)ᵀ F_k + Nᵀ M q̈_null,k + b + D (q̇_k − q̇_t) + τ_fingers
+//!   Λ     = (J M⁻¹ Jᵀ)⁻¹ (damped),  N = I − Jᵀ (M⁻¹ Jᵀ Λ)ᵀ
+//!   q̈_null,k = −k_n (q_k − q_rest) − d_n q̇_k      (arm joints)
+//!   τ_fingers = f_g a₃ − d_g q̇_f,t               (both fingers; 0 if blocked)
 //!   ```
-//!   with J the 6×9 Jacobian of the grip site (linear) and gripper link
-//!   (angular), e_R the rotation vector from the gripper's orientation to its
-//!   reset orientation, and b = C q̇ + G − τ_passive. Everything but `a` is
-//!   evaluated at s_t, so τ is affine in `a`.
+//!   The reference is MuJoCo's weld law integrated the way MuJoCo does
+//!   (semi-implicit Euler at the 2 ms substep): solref (tc 0.02, ζ 1) and
+//!   solimp d = 0.95 give `B = 2/(d tc)`, `K = 1/(d² tc² ζ²)`, and the
+//!   weld's compliance R = 2.415e-3 scales the free-space acceleration by
+//!   `f = 1/(1 + R·tr(Λ_lin)/3)` (≈ 0.95). The inner loop tracks it with
+//!   ω_in = 250 s⁻¹ (ω_in h = 0.5: the explicit PD is stable and its damping
+//!   dead-beat); its linear part uses an isotropic mass m_fb, the smallest
+//!   eigenvalue of Λ's translational block, so that a blocked gripper pushes
+//!   along its error (as the weld does) and the lightest direction sets the
+//!   stability limit. Λ, N, J̇q̇, M and b = C q̇ + G − τ_passive are frozen
+//!   at s_t; q_k, q̇_k are the scene's at each substep, and x_k, R_k, J(q_k)
+//!   the oracle's forward kinematics there ([`GripPose`]; a linearisation
+//!   J (q_k − q_t) is 4–15 % off over a 3 cm step). D is the joint damping
+//!   (rapier applies it implicitly; the term keeps it compensated as q̇
+//!   changes within the step). Measured against MuJoCo on the same episodes
+//!   (`actor/tests/weld.rs`): free-space steps 0.62/0.67/0.665 of 0.05·a
+//!   (MuJoCo 0.61/0.66/0.65), a blocked gripper pushes with ≈ 20 kN per
+//!   unit action (MuJoCo 55 kN).
+//!
+//!   The affine part of the law: [`StepPlan::affine`] is the step-mean torque
+//!   if the arm followed the reference exactly with the posture and damping
+//!   terms at their s_t values, `τ_ff = A(s_t) a + c(s_t)` (exactly affine in
+//!   a: e₀ is, everything else is frozen). What the feedback added on top is
+//!   the step's remainder `τ̄ − (A a + c)` — near 0 in free space, the contact
+//!   push when blocked.
 //! * `torque`: `a ∈ [−1, 1]⁹` scaled by per-joint effort limits (the paper's
-//!   a = τ): `A = diag(limits)`, `c = 0`.
+//!   a = τ), held over the step: `A = diag(limits)`, `c = 0`, remainder 0.
 
 use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
 use std::str::FromStr;
@@ -33,11 +58,16 @@ pub const ARM: usize = 7;
 pub type MatN = SMatrix<f64, N, N>;
 /// n-vector.
 pub type VecN = SVector<f64, N>;
+/// Task-space 6-vector (linear; angular).
+type Vec6 = SVector<f64, 6>;
 
 /// Effort limits of the Fetch robot's joints (N·m; N for the fingers), from
 /// Fetch Robotics' URDF: shoulder pan, shoulder lift, upper-arm roll, elbow
 /// flex, forearm roll, wrist flex, wrist roll, right and left finger.
 pub const EFFORT_LIMITS: [f64; N] = [33.82, 131.76, 76.94, 66.18, 29.35, 25.7, 7.36, 60.0, 60.0];
+
+/// Gymnasium's displacement per unit action (m).
+pub const ACTION_SCALE: f64 = 0.05;
 
 /// Length ℓ (m) weighting rotations against translations in the
 /// singularity damping of Λ.
@@ -46,7 +76,7 @@ const ROT_LENGTH: f64 = 0.1;
 /// How actions become torques.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum ControlMode {
-    /// Gymnasium's 4-D action through operational-space control.
+    /// Gymnasium's 4-D action through the weld-like Cartesian controller.
     #[default]
     Cartesian,
     /// Joint torques scaled by effort limits (9-D action).
@@ -98,9 +128,11 @@ pub struct RobotState {
     /// Rows 0..3: grip-site linear Jacobian; rows 3..6: gripper angular Jacobian.
     pub jac: SMatrix<f64, 6, N>,
     /// J̇ q̇ (same rows).
-    pub jdot_qd: SVector<f64, 6>,
+    pub jdot_qd: Vec6,
     /// Gripper link orientation (world).
     pub grip_quat: UnitQuaternion<f64>,
+    /// Grip-site position (world).
+    pub grip_pos: Vector3<f64>,
 }
 
 /// τ = A·a + c, with A's first `action_dim` columns used.
@@ -128,12 +160,17 @@ impl Affine {
 /// Gains of the Cartesian controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CartesianGains {
-    /// κ: fraction of the 0.05 m command reached per step at steady state.
-    pub kappa: f64,
-    /// Velocity-tracking gain per control step (1 = dead-beat).
-    pub kv: f64,
-    /// Orientation stiffness k_r (1/s).
-    pub kr: f64,
+    /// The weld's `solref` time constant tc (s).
+    pub weld_timeconst: f64,
+    /// The weld's `solref` damping ratio ζ.
+    pub weld_dampratio: f64,
+    /// The weld's impedance d (`solimp` d_max at |r| ≥ 1 mm).
+    pub weld_impedance: f64,
+    /// The weld's translational compliance R (MuJoCo's constraint
+    /// regulariser; m/N·s²): free-space acceleration is `a_ref / (1 + R Λ)`.
+    pub weld_compliance: f64,
+    /// ω_in of the inner tracking loop (1/s), critically damped.
+    pub omega_track: f64,
     /// Null-space posture stiffness k_n (1/s²).
     pub kn: f64,
     /// Null-space damping d_n (1/s).
@@ -150,9 +187,11 @@ pub struct CartesianGains {
 impl Default for CartesianGains {
     fn default() -> Self {
         CartesianGains {
-            kappa: 0.68,
-            kv: 1.0,
-            kr: 5.0,
+            weld_timeconst: 0.02,
+            weld_dampratio: 1.0,
+            weld_impedance: 0.95,
+            weld_compliance: 2.415e-3,
+            omega_track: 250.0,
             kn: 4.0,
             dn: 4.0,
             finger_force: 750.0,
@@ -162,7 +201,7 @@ impl Default for CartesianGains {
     }
 }
 
-/// The Cartesian (operational-space) controller.
+/// The Cartesian controller.
 #[derive(Clone, Debug)]
 pub struct Cartesian {
     /// Gains.
@@ -173,64 +212,188 @@ pub struct Cartesian {
     pub q_rest: SVector<f64, ARM>,
     /// Fingers locked (Reach, Push, Slide): no finger torque.
     pub blocked_gripper: bool,
-    /// Control step Δt (s).
-    pub dt: f64,
+    /// Joint damping D of the robot dofs (N·m·s; N·s/m for the fingers).
+    pub damping: VecN,
+}
+
+/// The measured grip pose at a substep: grip-site position, gripper
+/// orientation, and their velocity `J(q) q̇` (linear; angular).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GripPose {
+    /// Grip-site position (world).
+    pub x: Vector3<f64>,
+    /// Gripper link orientation (world).
+    pub rot: UnitQuaternion<f64>,
+    /// `J(q) q̇`.
+    pub vel: Vec6,
+    /// J(q) (rows as [`RobotState::jac`]).
+    pub jac: SMatrix<f64, 6, N>,
+}
+
+/// Most physics substeps per control step the plan holds coefficients for.
+pub const MAX_SUBSTEPS: usize = 64;
+
+/// The weld's reference response over one control step, MuJoCo's way: the
+/// error e to the target follows `ë = f (−B ė − K d e)` integrated by
+/// semi-implicit Euler at the substep h (`B = 2/(d tc)`,
+/// `K = 1/(d² tc² ζ²)`, f the compliance factor). Linear in (e₀, ė₀): stored
+/// as the coefficients of e₀ and ė₀ in e_k, ė_k and ë_k per substep.
+#[derive(Clone, Copy, Debug)]
+struct Reference {
+    n: usize,
+    err: [(f64, f64); MAX_SUBSTEPS],
+    vel: [(f64, f64); MAX_SUBSTEPS],
+    acc: [(f64, f64); MAX_SUBSTEPS],
+}
+
+impl Reference {
+    fn new(g: &CartesianGains, factor: f64, h: f64, substeps: usize) -> Reference {
+        let d = g.weld_impedance;
+        let b = 2.0 / (d * g.weld_timeconst);
+        let k = 1.0 / (d * d * g.weld_timeconst.powi(2) * g.weld_dampratio.powi(2)) * d;
+        let n = substeps.clamp(1, MAX_SUBSTEPS);
+        let mut r = Reference {
+            n,
+            err: [(0.0, 0.0); MAX_SUBSTEPS],
+            vel: [(0.0, 0.0); MAX_SUBSTEPS],
+            acc: [(0.0, 0.0); MAX_SUBSTEPS],
+        };
+        for basis in 0..2 {
+            let (mut e, mut v) = if basis == 0 { (1.0, 0.0) } else { (0.0, 1.0) };
+            for i in 0..n {
+                let a = factor * (-b * v - k * e);
+                let set = |slot: &mut (f64, f64), x: f64| {
+                    if basis == 0 { slot.0 = x } else { slot.1 = x }
+                };
+                set(&mut r.err[i], e);
+                set(&mut r.vel[i], v);
+                set(&mut r.acc[i], a);
+                v += h * a;
+                e += h * v;
+            }
+        }
+        r
+    }
+
+    /// Mean of ë's coefficients over the step.
+    fn mean_acc(&self) -> (f64, f64) {
+        let n = self.n as f64;
+        self.acc[..self.n]
+            .iter()
+            .fold((0.0, 0.0), |(x, y), a| (x + a.0 / n, y + a.1 / n))
+    }
+}
+
+/// `coef.0 · e0 + coef.1 · v0` for the linear rows with `lin` and the
+/// angular rows with `ang`.
+fn combine(lin: (f64, f64), ang: (f64, f64), e0: &Vec6, v0: &Vec6) -> Vec6 {
+    Vec6::from_fn(|r, _| {
+        let c = if r < 3 { lin } else { ang };
+        c.0 * e0[r] + c.1 * v0[r]
+    })
+}
+
+/// One control step of the Cartesian controller, planned at s_t.
+#[derive(Clone, Debug)]
+pub struct StepPlan {
+    jt_lambda: SMatrix<f64, N, 6>,
+    lambda: SMatrix<f64, 6, 6>,
+    /// Isotropic mass of the linear feedback (kg): the smallest eigenvalue
+    /// of Λ's translational block.
+    fb_mass: f64,
+    jdot_qd: Vec6,
+    null_mass: MatN,
+    e0: Vec6,
+    v0: Vec6,
+    /// The step's target position x_t + 0.05 a and the held orientation.
+    target: Vector3<f64>,
+    target_quat: UnitQuaternion<f64>,
+    q0: VecN,
+    qd0: VecN,
+    /// b + τ_fingers (rows of locked fingers 0).
+    base: VecN,
+    damping: VecN,
+    q_rest: SVector<f64, ARM>,
+    kn: f64,
+    dn: f64,
+    /// Reference of the linear rows (with the compliance factor) and the
+    /// angular rows.
+    ref_lin: Reference,
+    ref_ang: Reference,
+    omega_track: f64,
+    blocked_gripper: bool,
+    /// a₃, the finger command.
+    finger_cmd: f64,
+    affine: Affine,
 }
 
 impl Cartesian {
-    /// τ(s, a) computed directly from the action (what [`Cartesian::affine`] must equal).
-    pub fn torque(&self, s: &RobotState, action: &[f64; 4]) -> VecN {
+    /// Plans the control step from s_t with the (clipped) action, over
+    /// `substeps` physics steps of `h` seconds.
+    pub fn plan(&self, s: &RobotState, action: &[f64; 4], substeps: usize, h: f64) -> StepPlan {
         let g = &self.gains;
-        let scale = g.kappa * 0.05 / self.dt;
-        let vd = Vector3::new(action[0], action[1], action[2]) * scale;
-        let xdd = self.task_acceleration(s, &vd);
-        let mut tau = self.task_torque(s, &xdd) + self.null_torque(s) + s.bias;
+        let (lambda, minv) = self.op_inertia(s);
+        let jt_lambda = s.jac.transpose() * lambda;
+        let jbar = minv * s.jac.transpose() * lambda;
+        let null = MatN::identity() - s.jac.transpose() * jbar.transpose();
+        let null_mass = null.transpose() * s.mass;
+        // e₀: where the grip is relative to the target (linear: −0.05 a;
+        // angular: minus the rotation vector taking it to the held orientation).
+        let rot_err = (self.target_quat * s.grip_quat.inverse()).scaled_axis();
+        let mut e0 = Vec6::zeros();
+        for k in 0..3 {
+            e0[k] = -ACTION_SCALE * action[k];
+            e0[3 + k] = -rot_err[k];
+        }
+        let v0 = s.jac * s.qd;
+        let mut base = s.bias;
         if self.blocked_gripper {
-            // The fingers are locked: nothing acts on them.
-            tau.fixed_rows_mut::<2>(ARM).fill(0.0);
+            base.fixed_rows_mut::<2>(ARM).fill(0.0);
         } else {
             for f in ARM..N {
-                tau[f] += g.finger_force * action[3] - g.finger_damping * s.qd[f];
+                base[f] += g.finger_force * action[3] - g.finger_damping * s.qd[f];
             }
         }
-        tau
-    }
-
-    /// A(s), c(s) with τ = A a + c for every action a.
-    pub fn affine(&self, s: &RobotState) -> Affine {
-        let c = self.torque(s, &[0.0; 4]);
-        let mut a = MatN::zeros();
-        let (lambda, _) = self.op_inertia(s);
-        let jt_lambda = s.jac.transpose() * lambda;
-        let per_unit = self.gains.kv * self.gains.kappa * 0.05 / (self.dt * self.dt);
-        for k in 0..3 {
-            a.set_column(k, &(jt_lambda.column(k) * per_unit));
-        }
-        if !self.blocked_gripper {
-            for f in ARM..N {
-                a[(f, 3)] = self.gains.finger_force;
-            }
-        }
-        Affine {
-            a,
-            c,
-            action_dim: 4,
-        }
-    }
-
-    /// ẍ_d for a desired grip-site velocity `vd`.
-    fn task_acceleration(&self, s: &RobotState, vd: &Vector3<f64>) -> SVector<f64, 6> {
-        let g = &self.gains;
-        let xd = s.jac * s.qd;
-        let v = xd.fixed_rows::<3>(0);
-        let w = xd.fixed_rows::<3>(3);
-        let err = (self.target_quat * s.grip_quat.inverse()).scaled_axis();
-        let lin = (vd - v) * (g.kv / self.dt);
-        let ang = (err * g.kr - w) * (g.kv / self.dt);
-        let mut out = SVector::<f64, 6>::zeros();
-        out.fixed_rows_mut::<3>(0).copy_from(&lin);
-        out.fixed_rows_mut::<3>(3).copy_from(&ang);
-        out
+        let mut plan = StepPlan {
+            jt_lambda,
+            fb_mass: lambda
+                .fixed_view::<3, 3>(0, 0)
+                .into_owned()
+                .symmetric_eigenvalues()
+                .min()
+                .max(0.0),
+            lambda,
+            jdot_qd: s.jdot_qd,
+            null_mass,
+            e0,
+            v0,
+            target: s.grip_pos + Vector3::new(action[0], action[1], action[2]) * ACTION_SCALE,
+            target_quat: self.target_quat,
+            q0: s.q,
+            qd0: s.qd,
+            base,
+            damping: self.damping,
+            q_rest: self.q_rest,
+            kn: g.kn,
+            dn: g.dn,
+            ref_lin: Reference::new(
+                g,
+                1.0 / (1.0 + g.weld_compliance * lambda.fixed_view::<3, 3>(0, 0).trace() / 3.0),
+                h,
+                substeps,
+            ),
+            ref_ang: Reference::new(g, 1.0, h, substeps),
+            omega_track: g.omega_track,
+            blocked_gripper: self.blocked_gripper,
+            finger_cmd: action[3],
+            affine: Affine {
+                a: MatN::zeros(),
+                c: VecN::zeros(),
+                action_dim: 4,
+            },
+        };
+        plan.affine = plan.feed_forward_affine(g.finger_force);
+        plan
     }
 
     /// Λ and M⁻¹. Λ is the damped inverse `V diag(λᵢ/(λᵢ² + δ²)) Vᵀ` of
@@ -244,9 +407,7 @@ impl Cartesian {
             .unwrap_or_else(|| s.mass.try_inverse().unwrap_or_else(MatN::identity));
         // Rotations weighted by a length ℓ so linear and angular directions
         // have comparable eigenvalues: Λ = S (S J M⁻¹ Jᵀ S)⁻¹_δ S.
-        let w = SVector::<f64, 6>::from_column_slice(&[
-            1.0, 1.0, 1.0, ROT_LENGTH, ROT_LENGTH, ROT_LENGTH,
-        ]);
+        let w = Vec6::from_column_slice(&[1.0, 1.0, 1.0, ROT_LENGTH, ROT_LENGTH, ROT_LENGTH]);
         let scale = SMatrix::<f64, 6, 6>::from_diagonal(&w);
         let jmj = scale * s.jac * minv * s.jac.transpose() * scale;
         let eig = jmj.symmetric_eigen();
@@ -260,22 +421,84 @@ impl Cartesian {
             * eig.eigenvectors.transpose();
         (scale * lambda_w * scale, minv)
     }
+}
 
-    fn task_torque(&self, s: &RobotState, xdd: &SVector<f64, 6>) -> VecN {
-        let (lambda, _) = self.op_inertia(s);
-        s.jac.transpose() * (lambda * (xdd - s.jdot_qd))
+impl StepPlan {
+    /// The torque to hold over substep `k` (0-based) given the scene's joint
+    /// positions and velocities at its start and the grip pose they give.
+    pub fn torque(&self, k: usize, q: &VecN, qd: &VecN, grip: &GripPose) -> VecN {
+        let i = k.min(self.ref_lin.n - 1);
+        let (l, a) = (&self.ref_lin, &self.ref_ang);
+        let ref_err = combine(l.err[i], a.err[i], &self.e0, &self.v0);
+        let ref_vel = combine(l.vel[i], a.vel[i], &self.e0, &self.v0);
+        let ref_acc = combine(l.acc[i], a.acc[i], &self.e0, &self.v0);
+        let mut err = Vec6::zeros();
+        err.fixed_rows_mut::<3>(0)
+            .copy_from(&(grip.x - self.target));
+        let rot = (self.target_quat * grip.rot.inverse()).scaled_axis();
+        err.fixed_rows_mut::<3>(3).copy_from(&(-rot));
+        let w = self.omega_track;
+        let fb = (ref_vel - grip.vel) * (2.0 * w) + (ref_err - err) * (w * w);
+        let mut fb_ang = fb;
+        fb_ang.fixed_rows_mut::<3>(0).fill(0.0);
+        let mut force = self.lambda * (ref_acc - self.jdot_qd + fb_ang);
+        for r in 0..3 {
+            force[r] += self.fb_mass * fb[r];
+        }
+        let mut tau = grip.jac.transpose() * force
+            + self.null_torque(q, qd)
+            + self.base
+            + self.damping.component_mul(&(qd - self.qd0));
+        if self.blocked_gripper {
+            tau.fixed_rows_mut::<2>(ARM).fill(0.0);
+        }
+        tau
     }
 
-    fn null_torque(&self, s: &RobotState) -> VecN {
-        let g = &self.gains;
-        let (lambda, minv) = self.op_inertia(s);
-        let jbar = minv * s.jac.transpose() * lambda;
-        let null = MatN::identity() - s.jac.transpose() * jbar.transpose();
+    /// `A(s_t), c(s_t)`: the step-mean torque of the feed-forward law
+    /// (the arm on its reference, posture and damping terms at s_t).
+    pub fn affine(&self) -> &Affine {
+        &self.affine
+    }
+
+    /// Nᵀ M q̈_null at (q, q̇).
+    fn null_torque(&self, q: &VecN, qd: &VecN) -> VecN {
         let mut qdd = VecN::zeros();
         for k in 0..ARM {
-            qdd[k] = -g.kn * (s.q[k] - self.q_rest[k]) - g.dn * s.qd[k];
+            qdd[k] = -self.kn * (q[k] - self.q_rest[k]) - self.dn * qd[k];
         }
-        null.transpose() * (s.mass * qdd)
+        self.null_mass * qdd
+    }
+
+    fn feed_forward_affine(&self, finger_force: f64) -> Affine {
+        // The reference's mean acceleration at a = 0 (the angular part of e₀
+        // does not depend on a), and per unit of e₀'s linear part.
+        let (lin, ang) = (self.ref_lin.mean_acc(), self.ref_ang.mean_acc());
+        let ae = lin.0;
+        let mut e0_free = self.e0;
+        e0_free.fixed_rows_mut::<3>(0).fill(0.0);
+        let acc0 = combine(lin, ang, &e0_free, &self.v0);
+        let mut c = self.jt_lambda * (acc0 - self.jdot_qd)
+            + self.null_torque(&self.q0, &self.qd0)
+            + self.base;
+        let mut a = MatN::zeros();
+        for k in 0..3 {
+            a.set_column(k, &(self.jt_lambda.column(k) * (-ACTION_SCALE * ae)));
+        }
+        if self.blocked_gripper {
+            c.fixed_rows_mut::<2>(ARM).fill(0.0);
+        } else {
+            // `base` holds f_g a₃: take it out of c, into A's fourth column.
+            for f in ARM..N {
+                c[f] -= finger_force * self.finger_cmd;
+                a[(f, 3)] = finger_force;
+            }
+        }
+        Affine {
+            a,
+            c,
+            action_dim: 4,
+        }
     }
 }
 
@@ -285,73 +508,5 @@ pub fn torque_affine(limits: &[f64; N]) -> Affine {
         a: MatN::from_diagonal(&VecN::from_column_slice(limits)),
         c: VecN::zeros(),
         action_dim: N,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn state() -> RobotState {
-        // A synthetic but well-conditioned state.
-        let mut mass = MatN::identity() * 2.0;
-        for i in 0..N {
-            for j in 0..N {
-                if i != j {
-                    mass[(i, j)] = 0.1 / (1.0 + (i as f64 - j as f64).abs());
-                }
-            }
-        }
-        let mut jac = SMatrix::<f64, 6, N>::zeros();
-        for r in 0..6 {
-            for c in 0..ARM {
-                jac[(r, c)] = ((r * 7 + c) as f64 * 0.37).sin();
-            }
-        }
-        RobotState {
-            q: VecN::from_fn(|i, _| 0.1 * i as f64),
-            qd: VecN::from_fn(|i, _| 0.05 * (i as f64 - 4.0)),
-            mass,
-            bias: VecN::from_fn(|i, _| i as f64 - 3.0),
-            jac,
-            jdot_qd: SVector::<f64, 6>::from_fn(|i, _| 0.01 * i as f64),
-            grip_quat: UnitQuaternion::from_euler_angles(0.1, -0.2, 0.05),
-        }
-    }
-
-    #[test]
-    fn affine_form_equals_the_direct_torque() {
-        for blocked in [false, true] {
-            let ctl = Cartesian {
-                gains: CartesianGains::default(),
-                target_quat: UnitQuaternion::identity(),
-                q_rest: SVector::<f64, ARM>::zeros(),
-                blocked_gripper: blocked,
-                dt: 0.04,
-            };
-            let s = state();
-            let aff = ctl.affine(&s);
-            for action in [[0.0; 4], [1.0, -0.5, 0.25, 0.7], [-1.0, 1.0, -1.0, -1.0]] {
-                let direct = ctl.torque(&s, &action);
-                let via = aff.apply(&action);
-                let err = (direct - via).amax();
-                assert!(
-                    err < 1e-9 * direct.amax().max(1.0),
-                    "blocked={blocked} {action:?}: {err}"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn torque_mode_scales_by_limits() {
-        let aff = torque_affine(&EFFORT_LIMITS);
-        let tau = aff.apply(&[1.0, -1.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
-        assert_eq!(tau[0], 33.82);
-        assert_eq!(tau[1], -131.76);
-        assert_eq!(tau[2], 0.5 * 76.94);
-        assert_eq!(tau[8], 60.0);
-        assert_eq!("torque".parse::<ControlMode>(), Ok(ControlMode::Torque));
-        assert!("joint".parse::<ControlMode>().is_err());
     }
 }

@@ -7,23 +7,27 @@
 //! joints, the two fingers and the object's free joint. The same reduced model
 //! builds the rapier scene and is evaluated by the oracle at every step.
 //!
-//! A control step (0.04 s): the action is clipped to [−1, 1]; the controller
-//! gives τ = A(s_t)·a + c(s_t), held for 20 physics steps of 2 ms (the
-//! fingers of block-gripper tasks are locked at 0, see [`super::physics`]);
-//! then the observation,
-//! reward and annotation of s_{t+1}. Differences from MuJoCo, by design:
-//! resets restore Gymnasium's stored post-warm-up state instead of re-running
-//! the mocap warm-up; the arm is driven by joint torques instead of a mocap
-//! weld; PickAndPlace observations are not one substep stale.
+//! A control step (0.04 s): the action is clipped to [−1, 1]; 20 physics
+//! steps of 2 ms follow, each with the controller's torque for the substep's
+//! state (Cartesian: the weld-like law of [`super::control`]; torque mode:
+//! A a + c held); the fingers of block-gripper tasks are locked at 0 (see
+//! [`super::physics`]). Then the observation, reward and annotation of
+//! s_{t+1}: the step-mean torque τ̄ = A a + c + remainder, and b over the
+//! step so that `M(q_t) q̈_obs + b = τ̄` is the step's dynamics (see
+//! [`Annotation::bias`]); rows of locked fingers are zero. Differences from
+//! MuJoCo, by design: resets restore Gymnasium's stored post-warm-up state
+//! instead of re-running the mocap warm-up; the arm is driven by joint
+//! torques that emulate the mocap weld; PickAndPlace observations are not
+//! one substep stale.
 
 use super::annotate::{Annotation, ContactQuantities};
 use super::control::{
-    self, ARM, Affine, Cartesian, CartesianGains, ControlMode, N, RobotState, VecN,
+    self, ARM, Affine, Cartesian, CartesianGains, ControlMode, GripPose, N, RobotState, VecN,
 };
 use super::obs::{ObsLayout, ObsScratch, observe};
 use super::physics::Physics;
 use super::reward::{is_success, reward_single};
-use super::scene::SceneError;
+use super::scene::{ContactRole, SceneError};
 use super::task::{TaskId, TaskKind, TaskParams, sample_reset, task_rng};
 use nalgebra::{Matrix3xX, SMatrix, SVector, Vector3};
 use piper_oracle::lock::{Locked, lock_joints};
@@ -157,6 +161,15 @@ pub struct FetchEnv {
     object_mass: f64,
     friction: f64,
     success: bool,
+    /// τ̄ of the last step.
+    applied: VecN,
+    /// The oracle at the substeps.
+    substep: Substep,
+    /// Range of each robot dof (±∞ when unlimited; locked fingers never
+    /// reach theirs, they are not simulated).
+    limits: [(f64, f64); N],
+    /// Robot dofs that move (the leading ones): 7 with blocked fingers, else 9.
+    free_dofs: usize,
 }
 
 impl FetchEnv {
@@ -230,7 +243,13 @@ impl FetchEnv {
             target_quat: data.xquat[gripper_body],
             q_rest: SVector::<f64, ARM>::from_column_slice(&q0[..ARM]),
             blocked_gripper: params.block_gripper,
-            dt: params.dt(),
+            damping: VecN::from_iterator(model.dofs.iter().take(N).map(|d| {
+                if model.opt.damper_enabled {
+                    d.damping
+                } else {
+                    0.0
+                }
+            })),
         };
         let nv = model.nv;
         Ok(FetchEnv {
@@ -247,6 +266,21 @@ impl FetchEnv {
             t: None,
             obs: Observation::default(),
             success: false,
+            applied: VecN::zeros(),
+            limits: std::array::from_fn(|i| {
+                let j = &model.joints[model.dofs[i].joint];
+                if j.limited && (i < ARM || !params.block_gripper) {
+                    (j.range[0], j.range[1])
+                } else {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                }
+            }),
+            substep: Substep {
+                data: Data::new(model),
+                jacp: Matrix3xX::zeros(nv),
+                jacr: Matrix3xX::zeros(nv),
+            },
+            free_dofs: params.free_dofs(),
             data,
             scene,
             layout,
@@ -279,10 +313,10 @@ impl FetchEnv {
         &self.annotation
     }
 
-    /// The generalized forces the scene holds on the robot dofs (what the
-    /// last step applied: τ = A a + c).
+    /// The mean generalized force the last step applied on the robot dofs,
+    /// τ̄ = A a + c + remainder.
     pub fn applied_torques(&self) -> &[f64] {
-        self.scene.joint_torques()
+        self.applied.as_slice()
     }
 
     /// The current observation.
@@ -366,11 +400,19 @@ impl FetchEnv {
         }
         let a = &clipped[..action.len()];
         let state = self.robot_state()?;
-        let affine = match self.control {
-            ControlMode::Cartesian => self.cartesian.affine(&state),
-            ControlMode::Torque => self.torque.clone(),
+        let n = self.params.n_substeps;
+        let h = self.scene.dt();
+        let plan = match self.control {
+            ControlMode::Cartesian => Some(self.cartesian.plan(
+                &state,
+                &[clipped[0], clipped[1], clipped[2], clipped[3]],
+                n,
+                h,
+            )),
+            ControlMode::Torque => None,
         };
-        let tau = affine.apply(a);
+        let affine = plan.as_ref().map_or(&self.torque, |p| p.affine());
+        let held = affine.apply(a);
         let ann = &mut self.annotation;
         ann.q = state.q;
         ann.qd = state.qd;
@@ -379,29 +421,70 @@ impl FetchEnv {
         ann.a = affine.a;
         ann.c = affine.c;
         ann.action_dim = affine.action_dim;
-        ann.tau = tau;
-        self.scene.apply_joint_torques(tau.as_slice())?;
-        self.qfrc_contact.fill(0.0);
+        ann.free_dofs = self.free_dofs;
         let mut contact = ContactQuantities {
             object_mass: self.object_mass,
             friction: self.friction,
             ..ContactQuantities::default()
         };
-        let n = self.params.n_substeps;
-        let h = self.scene.dt();
-        let model = &self.locked.model;
-        for _ in 0..n {
-            self.scene.step();
-            let report = self.scene.contacts();
+        let mut sums = StepSums::default();
+        let Self {
+            locked,
+            scene,
+            data,
+            substep,
+            qpos,
+            qvel,
+            qfrc_contact,
+            layout,
+            gripper_body,
+            cartesian,
+            limits,
+            ..
+        } = self;
+        let model = &locked.model;
+        let Substep {
+            data: sub_data,
+            jacp,
+            jacr,
+        } = substep;
+        let (mut q_k, mut qd_k) = (state.q, state.qd);
+        for k in 0..n {
+            // The oracle at the substep's state (s_t's is `data`).
+            if k > 0 {
+                piper_oracle::evaluate(model, sub_data, qpos, qvel)?;
+            }
+            let d_k = if k == 0 { &*data } else { &*sub_data };
+            let tau = match &plan {
+                Some(p) => {
+                    let grip = grip_pose(
+                        model,
+                        d_k,
+                        (layout.grip_site, *gripper_body),
+                        (jacp, jacr),
+                        &qd_k,
+                    )?;
+                    p.torque(k, &q_k, &qd_k, &grip)
+                }
+                None => held,
+            };
+            scene.apply_joint_torques(tau.as_slice())?;
+            scene.step();
+            let report = scene.contacts();
+            // Contact forces act at the substep's configuration.
+            qfrc_contact.fill(0.0);
             for c in &report.robot {
+                if c.other == ContactRole::Environment {
+                    contact.robot_static_normal += c.normal_force;
+                }
                 jacobian::apply_force(
                     model,
-                    &self.data,
+                    d_k,
                     c.body,
                     &c.point,
                     &c.force,
                     &Vector3::zeros(),
-                    &mut self.qfrc_contact,
+                    qfrc_contact,
                 )?;
             }
             contact.object_table_normal += report.object_table_normal;
@@ -415,23 +498,69 @@ impl FetchEnv {
             {
                 *acc += f;
             }
+            scene.state(qpos, qvel)?;
+            let qd_next = VecN::from_column_slice(&qvel[..N]);
+            let m_k = d_k.mass_matrix.fixed_view::<N, N>(0, 0);
+            sums.tau += tau;
+            sums.qd_next += qd_next;
+            sums.coriolis_gravity += VecN::from_fn(|i, _| d_k.qfrc_bias[i]);
+            sums.contact += VecN::from_fn(|i, _| qfrc_contact[i]);
+            sums.inertia_change += (m_k - state.mass) * (qd_next - qd_k) / h;
+            let qd_prev = qd_k;
+            q_k = VecN::from_column_slice(&qpos[..N]);
+            // Joint-limit forces (rapier does not report them): on a dof at
+            // a limit, the substep's imbalance M_k q̈_k + C q̇ + G + D q̇_{k+1}
+            // − τ_k − τ_contact is the force the limit applied.
+            for (i, &(lo, hi)) in limits.iter().enumerate() {
+                let tol = 0.1 * (hi - lo).min(0.1);
+                if q_k[i] <= lo + tol || q_k[i] >= hi - tol {
+                    let qdd = (qd_next - qd_prev) / h;
+                    sums.limit[i] += (m_k.row(i) * qdd)[0]
+                        + d_k.qfrc_bias[i]
+                        + cartesian.damping[i] * qd_next[i]
+                        - tau[i]
+                        - qfrc_contact[i];
+                }
+            }
+            qd_k = qd_next;
         }
         let nf = n as f64;
+        let limit_torque = sums.limit / nf;
         contact.object_table_normal /= nf;
+        contact.robot_static_normal /= nf;
         for f in &mut contact.finger_grip_normal {
             *f /= nf;
         }
-        let contact_torque = VecN::from_iterator(self.qfrc_contact.iter().take(N).map(|x| x / nf));
-        let bias_passive = state.bias;
-        let qd_before = state.qd;
-        self.scene.state(&mut self.qpos, &mut self.qvel)?;
+        let contact_torque = sums.contact / nf;
+        // Torque mode held A a + c itself (a mean of 20 copies would round).
+        let tau_mean = if plan.is_some() { sums.tau / nf } else { held };
+        // b over the step, so that M(q_t) q̈_obs + b = τ̄ is the step's
+        // dynamics: the substeps' mean C q̇ + G, rapier's implicit damping
+        // D q̇_{k+1} (springs at s_t), the contact torques as applied, and
+        // the change of M along the path, mean (M_k − M_t) q̈_k.
+        let springs = state.bias
+            - VecN::from_fn(|i, _| data.qfrc_bias[i])
+            - cartesian.damping.component_mul(&state.qd);
+        let bias_mean = sums.coriolis_gravity / nf
+            + cartesian.damping.component_mul(&(sums.qd_next / nf))
+            + springs
+            + sums.inertia_change / nf
+            - contact_torque
+            - limit_torque;
         let dt = self.params.dt();
         let ann = &mut self.annotation;
+        ann.tau = tau_mean;
+        ann.tau_rest = tau_mean - held;
         ann.contact_torque = contact_torque;
-        ann.bias = bias_passive - contact_torque;
-        ann.qdd_obs = (VecN::from_column_slice(&self.qvel[..N]) - qd_before) / dt;
+        ann.limit_torque = limit_torque;
+        ann.bias = bias_mean;
+        ann.qdd_obs = (qd_k - state.qd) / dt;
         ann.contact = contact;
+        self.applied = tau_mean;
         self.evaluate()?;
+        if self.params.block_gripper {
+            self.annotation.clear_locked();
+        }
         let t = t + 1;
         self.t = Some(t);
         Ok(StepOutcome {
@@ -499,6 +628,7 @@ impl FetchEnv {
             jac,
             jdot_qd,
             grip_quat: d.xquat[self.gripper_body],
+            grip_pos: p,
         })
     }
 
@@ -516,6 +646,51 @@ impl FetchEnv {
     pub fn kind(&self) -> TaskKind {
         self.params.id.kind
     }
+}
+
+/// The oracle's workspace at the physics substeps (the environment's own
+/// stays at s_t for the step's annotation and the next observation).
+struct Substep {
+    data: Data,
+    jacp: Matrix3xX<f64>,
+    jacr: Matrix3xX<f64>,
+}
+
+/// Grip-site position, gripper orientation, J and `J q̇` from `d`
+/// (evaluated at the substep's state; `(site, body)` the grip site and the
+/// gripper body) and robot velocities `qd`.
+fn grip_pose(
+    model: &Model,
+    d: &Data,
+    (site, body): (usize, usize),
+    (jacp, jacr): (&mut Matrix3xX<f64>, &mut Matrix3xX<f64>),
+    qd: &VecN,
+) -> Result<GripPose, EnvError> {
+    jacobian::site(model, d, site, jacp, jacr)?;
+    let mut jac = SMatrix::<f64, 6, N>::zeros();
+    for c in 0..N {
+        for r in 0..3 {
+            jac[(r, c)] = jacp[(r, c)];
+            jac[(r + 3, c)] = jacr[(r, c)];
+        }
+    }
+    Ok(GripPose {
+        x: d.site_xpos[site],
+        rot: d.xquat[body],
+        vel: jac * qd,
+        jac,
+    })
+}
+
+/// Sums over a step's substeps.
+#[derive(Default)]
+struct StepSums {
+    tau: VecN,
+    qd_next: VecN,
+    coriolis_gravity: VecN,
+    contact: VecN,
+    inertia_change: VecN,
+    limit: VecN,
 }
 
 fn is_finger(name: &str) -> bool {

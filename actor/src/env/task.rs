@@ -302,6 +302,16 @@ impl TaskParams {
         self.timestep * self.n_substeps as f64
     }
 
+    /// Robot dofs that move, the leading ones of the 7 arm joints and 2
+    /// fingers: 7 when the task locks the fingers, else 9.
+    pub fn free_dofs(&self) -> usize {
+        if self.block_gripper {
+            super::control::ARM
+        } else {
+            super::control::N
+        }
+    }
+
     /// The qpos of a reset: [`TaskParams::initial_qpos`] with the object's
     /// x/y replaced by `sample.object_xy` (z and orientation stay those of
     /// the stored state), as `_reset_sim` does. For Reach (or

@@ -87,6 +87,7 @@ pub fn env_dims(env: &EnvConfig) -> Result<EnvDims> {
         obs_dim: p.obs_dim,
         action_dim: probe.action_dim(),
         max_episode_steps: p.max_episode_steps,
+        free_dofs: p.free_dofs(),
     })
 }
 

@@ -59,6 +59,7 @@ pub fn new_learner(cfg: &TrainConfig, env: &EnvConfig) -> Result<(Learner, EnvDi
         obs_dim: p.obs_dim,
         action_dim: probe.action_dim(),
         max_episode_steps: p.max_episode_steps,
+        free_dofs: p.free_dofs(),
     };
     let (reward_type, threshold) = (p.reward_type, p.distance_threshold);
     let reward = Box::new(move |a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]| {

@@ -1,8 +1,9 @@
 //! The physics fields of a replay batch as tensors: what the residual, the
 //! PINN and the task terms read.
 //!
-//! Per sample (n = 9 robot dofs, A = action dims; from the transition
-//! record, at s_t): `M` `[B,n,n]`, `b` `[B,n]`, `A` `[B,n,A]`, `c` `[B,n]`,
+//! Per sample (n = the task's free robot dofs, the record's first n;
+//! A = action dims; from the transition record): `M` `[B,n,n]`, `b` `[B,n]`,
+//! `A` `[B,n,A]`, `c` `[B,n]` (c + the record's remainder τ_rest),
 //! `q̇`, `q̈_obs` `[B,n]`; for object tasks the object's velocity
 //! `v = (obs[14..17] + obs[20..23]) / Δt` (the observation holds
 //! `(v_obj − v_grip)Δt` and `v_grip Δt`) at s_t and s_{t+1}, its observed
@@ -24,7 +25,8 @@ pub struct PhysicsBatch {
     pub bias: Tensor<2>,
     /// A of τ = A a + c, `[B, n, A]`.
     pub a: Tensor<3>,
-    /// c `[B, n]`.
+    /// `c + τ_rest` `[B, n]`: the applied torque's part that does not move
+    /// with the action (τ̄ = A a + c + τ_rest for the recorded action).
     pub c: Tensor<2>,
     /// q̇ `[B, n]`.
     pub qd: Tensor<2>,
@@ -122,16 +124,17 @@ fn t2(v: Vec<f32>, rows: usize, cols: usize, d: &Device) -> Tensor<2> {
     Tensor::<2>::from_data(TensorData::new(v, [rows, cols]), d)
 }
 
-/// Builds the physics tensors of `rows`.
+/// Builds the physics tensors of `rows` over the first `free_dofs` robot dofs.
 pub fn physics_batch<'a>(
     rows: impl ExactSizeIterator<Item = Row<'a>> + Clone,
     action_dim: usize,
+    free_dofs: usize,
     has_object: bool,
     arm: Option<&mut ArmModel>,
     device: &Device,
 ) -> PhysicsBatch {
     let b = rows.len();
-    let n = DOF;
+    let n = free_dofs.clamp(1, DOF);
     let mut mass = Vec::with_capacity(b * n * n);
     let mut a = Vec::with_capacity(b * n * action_dim);
     let (mut bias, mut c, mut qd, mut qdd) = (
@@ -141,14 +144,14 @@ pub fn physics_batch<'a>(
         Vec::with_capacity(b * n),
     );
     for Row { t, .. } in rows.clone() {
-        mass.extend_from_slice(&t.mass);
         for r in 0..n {
+            mass.extend_from_slice(&t.mass[r * DOF..r * DOF + n]);
             a.extend_from_slice(&t.a[r * MAX_ACTION..r * MAX_ACTION + action_dim]);
         }
-        bias.extend_from_slice(&t.bias);
-        c.extend_from_slice(&t.c);
-        qd.extend_from_slice(&t.qd);
-        qdd.extend_from_slice(&t.qdd_obs);
+        bias.extend_from_slice(&t.bias[..n]);
+        c.extend(t.c[..n].iter().zip(&t.tau_rest[..n]).map(|(c, r)| c + r));
+        qd.extend_from_slice(&t.qd[..n]);
+        qdd.extend_from_slice(&t.qdd_obs[..n]);
     }
     let object = has_object.then(|| {
         let mut vel = Vec::with_capacity(b * 3);

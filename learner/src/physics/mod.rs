@@ -183,6 +183,8 @@ pub struct Physics {
     weights: Weights,
     family: TaskFamily,
     obs_dim: usize,
+    /// Robot dofs that move (the leading `n` of the record's [`DOF`]).
+    n: usize,
     /// Φ (autodiff) and its plain copy for the penalty.
     pinn: Pinn,
     pinn_plain: Pinn,
@@ -204,20 +206,23 @@ struct PhysicsState {
 }
 
 impl Physics {
-    /// PIPER for a task of `obs_dim` observations and `action_dim` actions.
+    /// PIPER for a task of `obs_dim` observations, `action_dim` actions and
+    /// `free_dofs` moving robot dofs (the residual, the PINN's joint outputs
+    /// and the telemetry cover those only; clamped to 1..=[`DOF`]).
     pub fn new(
         cfg: &PhysicsConfig,
         family: TaskFamily,
         on_policy: bool,
-        obs_dim: usize,
-        action_dim: usize,
+        dims: (usize, usize, usize),
         device: &Device,
     ) -> Physics {
-        let out = DOF + if family.has_object() { 3 } else { 0 };
+        let (obs_dim, action_dim, free_dofs) = dims;
+        let n = free_dofs.clamp(1, DOF);
+        let out = n + if family.has_object() { 3 } else { 0 };
         let ad = device.clone().autodiff();
         let pinn = Pinn::new(obs_dim, action_dim, &cfg.pinn_hidden, out, &ad);
         crate::nets::params::flat_params(&pinn);
-        let scale: Vec<f32> = (0..DOF)
+        let scale: Vec<f32> = (0..n)
             .map(|j| cfg.torque_scale.get(j).copied().unwrap_or(1.0).max(1e-6))
             .collect();
         let inv: Vec<f32> = scale.iter().map(|s| 1.0 / s).collect();
@@ -227,14 +232,20 @@ impl Physics {
             pinn,
             opt: adam(),
             targets: RunningNorm::new(out, f64::MAX),
-            inv_scale: Tensor::<2>::from_data(TensorData::new(inv, [1, DOF]), device),
-            scale: Tensor::<2>::from_data(TensorData::new(scale, [1, DOF]), device),
+            inv_scale: Tensor::<2>::from_data(TensorData::new(inv, [1, n]), device),
+            scale: Tensor::<2>::from_data(TensorData::new(scale, [1, n]), device),
             updates: 0,
             raw: Vec::new(),
             cfg: cfg.clone(),
             family,
             obs_dim,
+            n,
         }
+    }
+
+    /// The robot dofs the residual covers.
+    pub fn free_dofs(&self) -> usize {
+        self.n
     }
 
     /// The resolved weights.
@@ -255,7 +266,7 @@ impl Physics {
     /// Adds an accepted transition's targets to the running statistics.
     pub fn observe(&mut self, t: &Transition) {
         self.raw.clear();
-        self.raw.extend_from_slice(&t.qdd_obs);
+        self.raw.extend_from_slice(&t.qdd_obs[..self.n]);
         if self.family.has_object() {
             for k in 0..3 {
                 let v = (t.obs[14 + k] + t.obs[20 + k]) / data::DT;
@@ -287,11 +298,12 @@ impl Physics {
         let (mu, sd) = target_scale(&self.targets, &device);
         let [rows, _] = action.dims();
         let phi = pinn.forward(self.x_obs(batch, rows), action) * sd + mu;
-        let qdd = phi.clone().slice(s![.., 0..DOF]);
+        let n = self.n;
+        let qdd = phi.clone().slice(s![.., 0..n]);
         let acc = self
             .family
             .has_object()
-            .then(|| phi.slice(s![.., DOF..DOF + 3]));
+            .then(|| phi.slice(s![.., n..n + 3]));
         (qdd, acc)
     }
 
@@ -314,7 +326,7 @@ impl Physics {
         let z_obs = (target - mu.clone()) / sd.clone();
         let data = (z.clone() - z_obs).square().mean();
         let phi = z * sd + mu;
-        let qdd = phi.slice(s![.., 0..DOF]);
+        let qdd = phi.slice(s![.., 0..self.n]);
         let r = residual::residual(p, qdd, action, &self.inv_scale);
         let res = r.clone().square().mean();
         let mut loss = data.clone() + res.clone().mul_scalar(self.weights.beta);
@@ -391,7 +403,7 @@ impl ActorPenalty for Physics {
         for (j, v) in per_joint.into_data().iter::<f32>().enumerate() {
             out.push(JOINT_NAMES[j.min(DOF - 1)], v);
         }
-        let l_phys = r.square().sum_dim(1).mean().div_scalar(DOF as f64);
+        let l_phys = r.square().sum_dim(1).mean().div_scalar(self.n as f64);
         let lp = scalar(l_phys.clone().inner());
         out.push("r_norm", lp.sqrt());
         out.push("l_phys", lp);
@@ -415,7 +427,7 @@ impl ActorPenalty for Physics {
                 out.push("task_slide", scalar(t.clone().inner()));
                 total = total + t.mul_scalar(w.slide);
             }
-            if w.grasp != 0.0 {
+            if w.grasp != 0.0 && self.n == DOF {
                 let tau = residual::torque(p, action).slice(s![.., 7..9]);
                 let t = tasks::grasp(o, acc, tau);
                 out.push("task_grasp", scalar(t.clone().inner()));

@@ -1,0 +1,217 @@
+"""Observation-only scripted controllers for FetchPush-v4 and FetchPickAndPlace-v4, written and
+tuned on Gymnasium-Robotics / MuJoCo 3.11 only, then (optionally) run unchanged in `piper env`.
+
+Protocol
+- Episodes seeded 0..N-1 (default 100), 50 steps each. MuJoCo: `env.reset(seed)`, then the
+  object x,y and goal MuJoCo sampled are re-applied through the same override reset that
+  `bench/weld_reference.py` uses (object free-joint x,y set, its qvel zeroed, goal set,
+  mj_forward), and steps are the exact substep reproduction of `env.step`. piper: the paired
+  episode is `{"cmd":"reset","seed":S,"goal":goal,"object":object}` with MuJoCo's values.
+- The controllers read only `observation` and `desired_goal` (grip = obs[0:3], object = obs[3:6],
+  fingers = obs[9:11]); success = ||achieved_goal - desired_goal|| < 0.05 after the last step.
+- Push: go (above the table) to a point behind the cube on the goal-cube line, descend to cube
+  height, push along the line with a lateral correction, back off and re-approach if the cube
+  slips off the fingers. PickAndPlace: open, move above the cube, descend, close, lift, carry to
+  the goal and hold.
+
+Usage (repo root; pip install mujoco==3.11.0 gymnasium-robotics==1.4.2 numpy):
+  python3 bench/mujoco_scripted.py [--episodes 100] [--tasks push,pnp] [--piper target/release/piper]
+"""
+import argparse, json, os, subprocess, sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from weld_reference import Sim  # noqa: E402  (override reset + substep stepping)
+
+STEPS = 50
+GAIN = 20.0  # action per metre of position error (a = 1 moves ~0.032 m per step)
+
+
+def p_ctrl(target, grip, gain=GAIN, vmax=1.0):
+    a = gain * (np.asarray(target) - grip)
+    n = np.abs(a).max()
+    return a * (vmax / n) if n > vmax else a
+
+
+class PushController:
+    """State machine on the observation only; `reset()` before each episode."""
+    BEHIND = 0.06      # approach point: this far behind the cube centre along the push line
+    CONTACT = 0.038    # grip site to cube centre while pushing (0.025 cube + finger half 0.0135)
+    SAFE_DZ = 0.08     # travel height above the cube centre while repositioning
+    CLEAR = 0.065      # a low path must pass the cube centre at least this far (xy)
+
+    def _low_path_clear(self, p, q, c):
+        """Whether the segment p->q stays CLEAR away from the cube centre c (all xy)."""
+        v = q - p
+        t = np.clip((c - p) @ v / max(v @ v, 1e-12), 0.0, 1.0)
+        return np.linalg.norm(p + t * v - c) > self.CLEAR
+
+    def reset(self):
+        self.phase = "approach"
+
+    def __call__(self, o, goal):
+        grip, obj = o[0:3], o[3:6]
+        to_goal = goal[:2] - obj[:2]
+        dist = np.linalg.norm(to_goal)
+        d = to_goal / dist if dist > 1e-6 else np.array([1.0, 0.0])
+        behind = obj[:2] - self.BEHIND * d
+        rel = grip[:2] - obj[:2]
+        along = rel @ d                       # < 0: behind the cube
+        lat = rel @ np.array([-d[1], d[0]])   # sideways offset from the push line
+        push_z = obj[2] + 0.002
+        a = np.zeros(4)
+        if dist < 0.015 or (self.phase == "done" and dist < 0.03):
+            self.phase = "done"               # there: stop (the cube slides ~1 cm after a push)
+            return a
+        if self.phase == "done":
+            self.phase = "approach"
+        if self.phase == "approach":
+            far = np.linalg.norm(grip[:2] - behind) > 0.02
+            if far and not self._low_path_clear(grip[:2], behind, obj[:2]):
+                # Travel above the cube: lift first, then move over at SAFE_DZ.
+                safe = obj[2] + self.SAFE_DZ
+                if grip[2] < safe - 0.015:
+                    a[:3] = p_ctrl([grip[0], grip[1], safe + 0.01], grip)
+                else:
+                    a[:3] = p_ctrl([behind[0], behind[1], safe], grip)
+                return a
+            a[:3] = p_ctrl([behind[0], behind[1], push_z], grip)
+            if not far and abs(grip[2] - push_z) < 0.01:
+                self.phase = "push"
+            return a
+        # push: aim the fingers at contact behind the cube, then beyond it toward the goal.
+        if abs(lat) > 0.02 or along > -0.02:
+            self.phase = "approach"
+            return self(o, goal)
+        lead = min(0.5 * dist, 0.03)
+        tgt = obj[:2] - self.CONTACT * d + lead * d
+        tgt = tgt - 0.5 * lat * np.array([-d[1], d[0]])
+        a[:3] = p_ctrl([tgt[0], tgt[1], push_z], grip, vmax=0.8)
+        return a
+
+
+class PickPlaceController:
+    GRASP_DZ = 0.0      # grip site relative to the cube centre when closing
+    ABOVE_DZ = 0.06
+
+    def reset(self):
+        self.phase = "above"
+        self.n_close = 0
+
+    def __call__(self, o, goal):
+        grip, obj, fing = o[0:3], o[3:6], o[9:11]
+        rel = obj - grip
+        a = np.zeros(4)
+        if self.phase == "above":
+            a[:3] = p_ctrl(obj + [0, 0, self.ABOVE_DZ], grip); a[3] = 1.0
+            if np.linalg.norm(rel[:2]) < 0.01 and abs(rel[2] + self.ABOVE_DZ) < 0.03:
+                self.phase = "descend"
+            return a
+        if self.phase == "descend":
+            a[:3] = p_ctrl(obj + [0, 0, self.GRASP_DZ], grip); a[3] = 1.0
+            if np.linalg.norm(rel[:2]) > 0.02:
+                self.phase = "above"
+            elif abs(rel[2] + self.GRASP_DZ) < 0.008:
+                self.phase = "close"
+            return a
+        if self.phase == "close":
+            a[:3] = p_ctrl(obj + [0, 0, self.GRASP_DZ], grip); a[3] = -1.0
+            self.n_close += 1
+            if self.n_close >= 3:
+                self.phase = "carry"
+            return a
+        # carry (holding): move the cube (not the grip) to the goal.
+        if np.linalg.norm(rel) > 0.04 or fing.sum() < 0.01:
+            self.phase, self.n_close = "above", 0   # dropped: start over
+            return self(o, goal)
+        a[:3] = p_ctrl(grip + (goal - obj), grip); a[3] = -1.0
+        return a
+
+
+TASKS = {"push": ("FetchPush-v4", PushController), "pnp": ("FetchPickAndPlace-v4", PickPlaceController)}
+
+
+class MujocoEnv:
+    def __init__(self, task):
+        self.sim = Sim(task)
+
+    def sample(self, seed):
+        self.sim.env.reset(seed=seed)
+        return self.sim.env.goal.copy(), self.sim.sampled_object()
+
+    def reset(self, seed, goal, obj):
+        o = self.sim.reset(seed, goal, obj)
+        return o["observation"].copy(), o["desired_goal"].copy(), o["achieved_goal"].copy()
+
+    def step(self, a):
+        o, _, _ = self.sim.step(np.round(a, 4))
+        return o["observation"].copy(), o["desired_goal"].copy(), o["achieved_goal"].copy()
+
+
+class PiperEnv:
+    def __init__(self, path, task):
+        self.p = subprocess.Popen([path, "env", "--task", task], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+    def _req(self, r):
+        self.p.stdin.write(json.dumps(r) + "\n"); self.p.stdin.flush()
+        line = self.p.stdout.readline()
+        if not line:
+            raise RuntimeError("piper env closed its output")
+        o = json.loads(line)
+        if "error" in o:
+            raise RuntimeError(o["error"])
+        return np.array(o["observation"]), np.array(o["desired_goal"]), np.array(o["achieved_goal"])
+
+    def reset(self, seed, goal, obj):
+        return self._req({"cmd": "reset", "seed": int(seed), "goal": [float(x) for x in goal], "object": [float(x) for x in obj]})
+
+    def step(self, a):
+        return self._req({"cmd": "step", "action": [float(x) for x in np.round(a, 4)]})
+
+    def close(self):
+        try:
+            self.p.stdin.write(json.dumps({"cmd": "close"}) + "\n"); self.p.stdin.close()
+        except BrokenPipeError:
+            pass
+        self.p.wait(timeout=30)
+
+
+def run(env, ctrl, seed, goal, obj):
+    o, g, ag = env.reset(seed, goal, obj)
+    ctrl.reset()
+    ag0 = ag.copy()
+    for _ in range(STEPS):
+        o, g, ag = env.step(ctrl(o, g))
+    return float(np.linalg.norm(ag - g) < 0.05), float(np.linalg.norm(ag - ag0))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--tasks", default="push,pnp")
+    ap.add_argument("--piper", default=None, help="path of the piper binary (optional)")
+    args = ap.parse_args()
+    print(f"{'task':22s} {'episodes':>8s} {'MuJoCo':>8s}" + (f" {'piper':>8s} {'both':>6s} {'only MJ':>8s} {'only piper':>10s}" if args.piper else ""))
+    for key in args.tasks.split(","):
+        task, C = TASKS[key]
+        mj = MujocoEnv(task)
+        starts = [mj.sample(s) for s in range(args.episodes)]
+        s_mj = np.array([run(mj, C(), s, *starts[s])[0] for s in range(args.episodes)])
+        line = f"{task:22s} {args.episodes:8d} {s_mj.mean():8.3f}"
+        if args.piper:
+            pe = PiperEnv(args.piper, task)
+            try:
+                s_p = np.array([run(pe, C(), s, *starts[s])[0] for s in range(args.episodes)])
+            finally:
+                pe.close()
+            line += (f" {s_p.mean():8.3f} {np.mean((s_mj > 0) & (s_p > 0)):6.3f} "
+                     f"{np.mean((s_mj > 0) & (s_p == 0)):8.3f} {np.mean((s_mj == 0) & (s_p > 0)):10.3f}")
+        print(line, flush=True)
+        fails = [s for s in range(args.episodes) if s_mj[s] == 0]
+        if fails:
+            print(f"  MuJoCo failures (seeds): {fails}")
+
+
+if __name__ == "__main__":
+    main()
