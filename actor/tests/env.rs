@@ -400,3 +400,37 @@ fn steps_become_valid_transition_records() {
         obs = out.obs;
     }
 }
+
+#[test]
+fn random_actions_never_break_the_simulation() {
+    // Uniform random actions drive the arm into its joint limits, the
+    // table and its reach boundary: the stiff Cartesian law must stay finite
+    // there, and so must torque mode.
+    for control in [ControlMode::Cartesian, ControlMode::Torque] {
+        for task in TASKS {
+            let mut e = env(task, control, Preset::Gymnasium);
+            let mut x = 0x9e37_79b9_7f4a_7c15u64;
+            let mut uniform = move || {
+                // xorshift64*: a fixed, dependency-free stream.
+                x ^= x >> 12;
+                x ^= x << 25;
+                x ^= x >> 27;
+                (x.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            };
+            for episode in 0..40u64 {
+                e.reset(episode, &ResetOverrides::default()).expect("reset");
+                for t in 0..50 {
+                    let a: Vec<f64> = (0..e.action_dim()).map(|_| uniform()).collect();
+                    let out = e
+                        .step(&a)
+                        .unwrap_or_else(|err| panic!("{task} {control:?} episode {episode} step {t}: {err}"));
+                    assert!(
+                        out.obs.observation.iter().all(|v| v.is_finite() && v.abs() < 10.0),
+                        "{task} {control:?} episode {episode} step {t}: {:?}",
+                        out.obs.observation
+                    );
+                }
+            }
+        }
+    }
+}

@@ -452,7 +452,9 @@ impl FetchEnv {
         for k in 0..n {
             // The oracle at the substep's state (s_t's is `data`).
             if k > 0 {
-                piper_oracle::evaluate(model, sub_data, qpos, qvel)?;
+                piper_oracle::kinematics::forward(model, sub_data, qpos)?;
+                piper_oracle::crba::mass_matrix(model, sub_data);
+                piper_oracle::rnea::bias(model, sub_data, qvel)?;
             }
             let d_k = if k == 0 { &*data } else { &*sub_data };
             let tau = match &plan {
