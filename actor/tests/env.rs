@@ -415,17 +415,21 @@ fn random_actions_never_break_the_simulation() {
                 x ^= x >> 12;
                 x ^= x << 25;
                 x ^= x >> 27;
-                (x.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+                (x.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64 * 2.0
+                    - 1.0
             };
             for episode in 0..40u64 {
                 e.reset(episode, &ResetOverrides::default()).expect("reset");
                 for t in 0..50 {
                     let a: Vec<f64> = (0..e.action_dim()).map(|_| uniform()).collect();
-                    let out = e
-                        .step(&a)
-                        .unwrap_or_else(|err| panic!("{task} {control:?} episode {episode} step {t}: {err}"));
+                    let out = e.step(&a).unwrap_or_else(|err| {
+                        panic!("{task} {control:?} episode {episode} step {t}: {err}")
+                    });
                     assert!(
-                        out.obs.observation.iter().all(|v| v.is_finite() && v.abs() < 10.0),
+                        out.obs
+                            .observation
+                            .iter()
+                            .all(|v| v.is_finite() && v.abs() < 10.0),
                         "{task} {control:?} episode {episode} step {t}: {:?}",
                         out.obs.observation
                     );

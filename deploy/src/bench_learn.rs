@@ -110,6 +110,7 @@ pub fn run(a: &LearnArgs) -> Result<()> {
             w_push: None,
             w_slide: None,
             w_grasp: None,
+            w_residual: None,
         };
         let cfg = train::resolve(&args)?;
         let tag = if cfg.physics.enabled { "-piper" } else { "" };

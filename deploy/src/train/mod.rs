@@ -88,6 +88,9 @@ pub struct Args {
     /// Grasp constraint weight.
     #[arg(long)]
     pub w_grasp: Option<f32>,
+    /// Weight of the Lagrangian residual in the penalty (0: task terms only).
+    #[arg(long)]
+    pub w_residual: Option<f32>,
 }
 
 /// The resolved configuration of `args`.
@@ -114,6 +117,7 @@ pub fn resolve(args: &Args) -> Result<TrainConfig> {
     ph.push_weight = args.w_push.or(ph.push_weight);
     ph.slide_weight = args.w_slide.or(ph.slide_weight);
     ph.grasp_weight = args.w_grasp.or(ph.grasp_weight);
+    ph.residual_weight = args.w_residual.unwrap_or(ph.residual_weight);
     cfg.validate()?;
     Ok(cfg)
 }

@@ -321,9 +321,11 @@ impl Ppo {
                 let mut loss = pg.clone() + v_loss.clone().mul_scalar(self.cfg.vf_coef)
                     - ent.clone().mul_scalar(self.cfg.ent_coef);
                 let mut step = Losses::default();
+                // The penalty sees the action the environment applies: the
+                // deterministic mean, clipped to [−1, 1] as the env clips.
                 if let Some(pen) = penalty.and_then(|pen| {
                     let (mean, _) = self.nets.policy.gaussian(sub.x.clone());
-                    pen.penalty(&sub, mean, &mut step)
+                    pen.penalty(&sub, mean.clamp(-1.0, 1.0), &mut step)
                 }) {
                     loss = loss + pen;
                 }

@@ -12,8 +12,11 @@
 //!    through `a`, as `2 rᵀ S⁻¹(M ∂Φ/∂a − A) ∂π/∂θ`), `λ(t) = λ·min(1, t/T_warm)`,
 //!    and the task terms `L_k` of [`tasks`].
 //!
-//! λ = 0 with every task weight 0 skips the penalty entirely, which is the
-//! baseline algorithm bit for bit.
+//! With physics on, the penalty code always runs; at λ = 0 it adds exactly
+//! 0 to the actor loss and its gradient (the PINN still trains: the
+//! "PINN trained, λ = 0" ablation), which is the baseline algorithm bit for
+//! bit. The ablations of the reproduction: residual only (every task weight
+//! 0), task terms only (`residual_weight = 0`), both (the default), λ = 0.
 
 pub mod data;
 pub mod pinn;
@@ -71,6 +74,9 @@ pub struct PhysicsConfig {
     pub slide_weight: Option<f32>,
     /// Grasp constraint weight; `None`: 1 on PickAndPlace.
     pub grasp_weight: Option<f32>,
+    /// Weight of the Lagrangian residual term `mean(‖r‖²)/n` in the
+    /// penalty (0: the task terms alone, an ablation).
+    pub residual_weight: f32,
     /// Per-joint torque scale S of the residual.
     pub torque_scale: Vec<f32>,
 }
@@ -91,6 +97,7 @@ impl Default for PhysicsConfig {
             push_weight: None,
             slide_weight: None,
             grasp_weight: None,
+            residual_weight: 1.0,
             torque_scale: FETCH_TORQUE_SCALE.to_vec(),
         }
     }
@@ -147,6 +154,8 @@ pub struct Weights {
     pub slide: f32,
     /// Grasp term.
     pub grasp: f32,
+    /// Residual term.
+    pub residual: f32,
 }
 
 impl Weights {
@@ -168,12 +177,8 @@ impl Weights {
             push: on(cfg.push_weight, TaskFamily::Push),
             slide: on(cfg.slide_weight, TaskFamily::Slide),
             grasp: on(cfg.grasp_weight, TaskFamily::PickAndPlace),
+            residual: cfg.residual_weight,
         }
-    }
-
-    /// Whether anything is added to the actor loss.
-    pub fn any(&self) -> bool {
-        self.lambda != 0.0
     }
 }
 
@@ -391,9 +396,6 @@ impl ActorPenalty for Physics {
     ) -> Option<Tensor<1>> {
         let p = batch.physics.as_ref()?;
         let lambda = self.lambda_now();
-        if !self.weights.any() {
-            return None;
-        }
         // The terms are estimated on the rows the physics batch describes.
         let action = head(&action, p.rows());
         let (qdd, acc) = self.predict(&self.pinn_plain, batch, action.clone());
@@ -407,8 +409,8 @@ impl ActorPenalty for Physics {
         let lp = scalar(l_phys.clone().inner());
         out.push("r_norm", lp.sqrt());
         out.push("l_phys", lp);
-        let mut total = l_phys;
         let w = self.weights;
+        let mut total = l_phys.mul_scalar(w.residual);
         if w.reach != 0.0
             && let Some(g) = &p.grip
         {

@@ -18,7 +18,8 @@
 //!   FetchPush, where a 2 kg cube pushed at 0.1 m/s loses 4 m v_ref² to
 //!   friction each step and impacts change its energy by more, and it
 //!   swamped the actor loss: session 3's PIPER-TQC Push runs.)
-//! - **Slide**: free sliding (no robot contact, ‖v_xy‖ > 1 cm/s) obeys Coulomb,
+//! - **Slide**: free sliding (no robot contact, on the table, ‖v_xy‖ > 1 cm/s)
+//!   obeys Coulomb,
 //!   `r = (â_xy + μ g v_xy/‖v_xy‖) / (μ g)`; at impact (robot contact)
 //!   impulse–momentum, `r = (m â Δt − I + μNΔt v_xy/‖v_xy‖) / (m v_ref)`.
 //! - **Grasp** (force closure while both fingers hold the lifted object):
@@ -95,7 +96,9 @@ pub fn slide(o: &ObjectBatch, acc: Tensor<2>) -> Tensor<1> {
     let mu_g = o.friction.clone().mul_scalar(G);
     let a_xy = acc.clone().slice(s![.., 0..2]);
     let free = (a_xy + dir.clone() * mu_g.clone()) / mu_g.add_scalar(1e-6);
-    let sliding = speed.greater_elem(1e-2).float() * (o.touched.clone().neg().add_scalar(1.0));
+    let on_table = o.table_normal.clone().greater_elem(0.0).float();
+    let sliding =
+        speed.greater_elem(1e-2).float() * (o.touched.clone().neg().add_scalar(1.0)) * on_table;
     let l_free = masked_mean(free.square().sum_dim(1), sliding);
     let m = o.mass.clone();
     let imp_xy = o.impulse.clone().slice(s![.., 0..2]);
