@@ -438,3 +438,57 @@ fn random_actions_never_break_the_simulation() {
         }
     }
 }
+
+#[test]
+fn a_held_object_is_in_the_contact_torques_not_in_m() {
+    // The paper's grasp mass matrix M_comb = M + Jᵀ m J adds the held
+    // object's inertia to the arm's. Our b already carries the fingers'
+    // contact forces on the object (Σ Jᵀ f), which include its inertial
+    // and gravitational reaction: adding Jᵀ m J as well counts it twice.
+    // On steps where both fingers hold the lifted cube, the residual with M
+    // closes and the one with M_comb does not.
+    use piper_actor::env::scripted::Scripted;
+    let mut e = cartesian("FetchPickAndPlace-v4");
+    let model = e.model().clone();
+    let site = model.site("robot0:grip").expect("grip site");
+    let mut data = piper_oracle::Data::new(&model);
+    let mut jp = nalgebra::Matrix3xX::zeros(model.nv);
+    let mut jr = nalgebra::Matrix3xX::zeros(model.nv);
+    let (mut plain, mut comb, mut held) = (0.0, 0.0, 0usize);
+    for episode in 0..6u64 {
+        let mut policy = Scripted::new(TaskKind::PickAndPlace);
+        let mut obs = e.reset(episode, &ResetOverrides::default()).expect("reset");
+        for _ in 0..50 {
+            let (q, _) = e.state();
+            piper_oracle::kinematics::forward(&model, &mut data, q).expect("fk");
+            piper_oracle::jacobian::site(&model, &data, site, &mut jp, &mut jr).expect("jac");
+            let a = policy.act(&obs);
+            obs = e.step(&a).expect("step").obs;
+            let ann = e.annotation();
+            let k = &ann.contact;
+            if !(k.finger_grip_normal[0] > 1.0 && k.finger_grip_normal[1] > 1.0)
+                || k.object_table_normal > 0.0
+            {
+                continue;
+            }
+            held += 1;
+            let j = nalgebra::SMatrix::<f64, 3, N>::from_fn(|r, c| jp[(r, c)]);
+            let m_comb = ann.mass + j.transpose() * j * k.object_mass;
+            let r1 = ann.residual_observed();
+            let r2 = m_comb * ann.qdd_obs + ann.bias - ann.tau;
+            for i in 0..N {
+                plain += (r1[i] / EFFORT_LIMITS[i]).powi(2);
+                comb += (r2[i] / EFFORT_LIMITS[i]).powi(2);
+            }
+        }
+    }
+    let rms = |s: f64| (s / (held * N).max(1) as f64).sqrt();
+    println!(
+        "{held} held steps: torque-scaled residual RMS {:.4} with M, {:.4} with M + Jᵀ m J",
+        rms(plain),
+        rms(comb)
+    );
+    assert!(held >= 50, "only {held} steps with the object held");
+    assert!(rms(plain) < 0.1, "M: {}", rms(plain));
+    assert!(rms(comb) > 2.0 * rms(plain), "M_comb: {}", rms(comb));
+}
