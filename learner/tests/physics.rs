@@ -20,6 +20,8 @@ use piper_protocol::transition::{DOF, MAX_ACTION, Transition};
 const OBS: usize = 10;
 const ACT: usize = 4;
 const IN: usize = OBS + 3;
+/// The PINN's input: observation, q, q̇, action.
+const PINN_IN: usize = OBS + 2 * DOF + ACT;
 
 /// Deterministic pseudo-random values in [−1, 1].
 fn wave(i: usize, k: f64) -> f64 {
@@ -45,6 +47,7 @@ fn records(n: usize) -> Vec<Transition> {
                 }
                 t.bias[r] = (3.0 * wave(s * 3 + r, 1.1)) as f32;
                 t.c[r] = wave(s * 11 + r, 0.5) as f32;
+                t.q[r] = (0.5 * wave(s * 19 + r, 0.35)) as f32;
                 t.qd[r] = wave(s * 13 + r, 0.4) as f32;
                 t.qdd_obs[r] = (2.0 * wave(s * 17 + r, 0.6)) as f32;
             }
@@ -95,7 +98,7 @@ fn linear(flat: &[f32], off: &mut usize, din: usize, dout: usize) -> (Vec<f64>, 
 
 /// Host f64 reference of the penalty `λ mean_b(Σⱼ rⱼ²)/n` for a linear
 /// deterministic policy `a = tanh(x W + w0)` and a linear PINN
-/// `Φ = [x_obs, a] P + p` (targets standardised with μ = 0, σ = 1).
+/// `Φ = [x_obs, q, q̇, a] P + p` (targets standardised with μ = 0, σ = 1).
 struct Reference {
     pw: Vec<f64>,
     pb: Vec<f64>,
@@ -127,13 +130,15 @@ impl Reference {
         let t = &self.ts[s];
         let inp: Vec<f64> = t.obs[..OBS]
             .iter()
+            .chain(&t.q)
+            .chain(&t.qd)
             .map(|&v| f64::from(v))
             .chain(a.iter().copied())
             .collect();
         let phi: Vec<f64> = (0..DOF)
             .map(|j| {
                 self.pb[j]
-                    + (0..OBS + ACT)
+                    + (0..PINN_IN)
                         .map(|i| inp[i] * self.pw[i * DOF + j])
                         .sum::<f64>()
             })
@@ -147,9 +152,9 @@ impl Reference {
             let tau: f64 = (0..ACT).map(|k| am(j, k) * a[k]).sum::<f64>() + f64::from(t.c[j]);
             r[j] = (mq + f64::from(t.bias[j]) - tau) / self.scale[j];
             for (col, d) in dr[j].iter_mut().enumerate() {
-                // ∂Φ_k/∂a_col = P[OBS + col, k]
+                // ∂Φ_k/∂a_col = P[OBS + 2n + col, k]
                 let m_dphi: f64 = (0..DOF)
-                    .map(|k| m(j, k) * self.pw[(OBS + col) * DOF + k])
+                    .map(|k| m(j, k) * self.pw[(PINN_IN - ACT + col) * DOF + k])
                     .sum();
                 *d = (m_dphi - am(j, col)) / self.scale[j];
             }
@@ -245,7 +250,7 @@ fn physics_gradient_equals_finite_differences_and_the_closed_form() {
     let theta: Vec<f64> = flat_params(&policy).iter().map(|&v| f64::from(v)).collect();
     let pinn = flat_params(physics.pinn());
     let mut off = 0;
-    let (pw, pb) = linear(&pinn, &mut off, OBS + ACT, DOF);
+    let (pw, pb) = linear(&pinn, &mut off, PINN_IN, DOF);
     let reference = Reference {
         pw,
         pb,

@@ -28,6 +28,8 @@ pub struct PhysicsBatch {
     /// `c + τ_rest` `[B, n]`: the applied torque's part that does not move
     /// with the action (τ̄ = A a + c + τ_rest for the recorded action).
     pub c: Tensor<2>,
+    /// q `[B, n]`.
+    pub q: Tensor<2>,
     /// q̇ `[B, n]`.
     pub qd: Tensor<2>,
     /// Observed q̈ `[B, n]`.
@@ -53,6 +55,7 @@ impl PhysicsBatch {
             bias: s2(&self.bias),
             a: s3(&self.a),
             c: s2(&self.c),
+            q: s2(&self.q),
             qd: s2(&self.qd),
             qdd_obs: s2(&self.qdd_obs),
             object: self.object.as_ref().map(|o| ObjectBatch {
@@ -137,7 +140,8 @@ pub fn physics_batch<'a>(
     let n = free_dofs.clamp(1, DOF);
     let mut mass = Vec::with_capacity(b * n * n);
     let mut a = Vec::with_capacity(b * n * action_dim);
-    let (mut bias, mut c, mut qd, mut qdd) = (
+    let (mut bias, mut c, mut q, mut qd, mut qdd) = (
+        Vec::with_capacity(b * n),
         Vec::with_capacity(b * n),
         Vec::with_capacity(b * n),
         Vec::with_capacity(b * n),
@@ -150,6 +154,7 @@ pub fn physics_batch<'a>(
         }
         bias.extend_from_slice(&t.bias[..n]);
         c.extend(t.c[..n].iter().zip(&t.tau_rest[..n]).map(|(c, r)| c + r));
+        q.extend_from_slice(&t.q[..n]);
         qd.extend_from_slice(&t.qd[..n]);
         qdd.extend_from_slice(&t.qdd_obs[..n]);
     }
@@ -223,6 +228,7 @@ pub fn physics_batch<'a>(
         bias: t2(bias, b, n, device),
         a: Tensor::<3>::from_data(TensorData::new(a, [b, n, action_dim]), device),
         c: t2(c, b, n, device),
+        q: t2(q, b, n, device),
         qd: t2(qd, b, n, device),
         qdd_obs: t2(qdd, b, n, device),
         object,

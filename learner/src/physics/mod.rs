@@ -225,7 +225,8 @@ impl Physics {
         let n = free_dofs.clamp(1, DOF);
         let out = n + if family.has_object() { 3 } else { 0 };
         let ad = device.clone().autodiff();
-        let pinn = Pinn::new(obs_dim, action_dim, &cfg.pinn_hidden, out, &ad);
+        // Φ's input: the observation, q and q̇ of the free joints, the action.
+        let pinn = Pinn::new(obs_dim + 2 * n, action_dim, &cfg.pinn_hidden, out, &ad);
         crate::nets::params::flat_params(&pinn);
         let scale: Vec<f32> = (0..n)
             .map(|j| cfg.torque_scale.get(j).copied().unwrap_or(1.0).max(1e-6))
@@ -287,9 +288,12 @@ impl Physics {
         self.family.has_object()
     }
 
-    /// The observation part of the batch's first `rows` inputs.
-    fn x_obs(&self, batch: &TensorBatch, rows: usize) -> Tensor<2> {
-        batch.x.clone().slice(s![0..rows, 0..self.obs_dim])
+    /// Φ's state input for the rows `p` describes: the observation part of
+    /// the batch's first rows, then q and q̇ of the free joints.
+    fn state(&self, batch: &TensorBatch, p: &PhysicsBatch) -> Tensor<2> {
+        let rows = p.rows();
+        let obs = batch.x.clone().slice(s![0..rows, 0..self.obs_dim]);
+        Tensor::cat(vec![obs, p.q.clone(), p.qd.clone()], 1)
     }
 
     /// Φ's prediction `(q̈̂ [B, n], â [B, 3] or None)` of `pinn` on `a`.
@@ -297,12 +301,12 @@ impl Physics {
         &self,
         pinn: &Pinn,
         batch: &TensorBatch,
+        p: &PhysicsBatch,
         action: Tensor<2>,
     ) -> (Tensor<2>, Option<Tensor<2>>) {
         let device = batch.x.device();
         let (mu, sd) = target_scale(&self.targets, &device);
-        let [rows, _] = action.dims();
-        let phi = pinn.forward(self.x_obs(batch, rows), action) * sd + mu;
+        let phi = pinn.forward(self.state(batch, p), action) * sd + mu;
         let n = self.n;
         let qdd = phi.clone().slice(s![.., 0..n]);
         let acc = self
@@ -323,7 +327,7 @@ impl Physics {
         let (mu, sd) = target_scale(&self.targets, &device);
         let rows = p.rows();
         let action = head(&batch.action, rows);
-        let z = self.pinn.forward(self.x_obs(batch, rows), action.clone());
+        let z = self.pinn.forward(self.state(batch, p), action.clone());
         let mut target = p.qdd_obs.clone();
         if let Some(o) = &p.object {
             target = Tensor::cat(vec![target, o.acc_obs.clone()], 1);
@@ -398,7 +402,7 @@ impl ActorPenalty for Physics {
         let lambda = self.lambda_now();
         // The terms are estimated on the rows the physics batch describes.
         let action = head(&action, p.rows());
-        let (qdd, acc) = self.predict(&self.pinn_plain, batch, action.clone());
+        let (qdd, acc) = self.predict(&self.pinn_plain, batch, p, action.clone());
         let r = residual::residual(p, qdd.clone(), action.clone(), &self.inv_scale);
         // Telemetry: per-joint RMS residual and the total.
         let per_joint = r.clone().inner().square().mean_dim(0).sqrt();

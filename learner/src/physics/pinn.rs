@@ -1,6 +1,8 @@
-//! The PINN Φ_φ(s, a): an MLP from the normalised observation and the
-//! action to the joint accelerations q̈̂ (n = 9) and, for object tasks, the
-//! object's linear acceleration (3).
+//! The PINN Φ_φ(s, a): an MLP from the state — the normalised observation
+//! and the free joints' q and q̇ from the record (the Fetch observation holds
+//! the gripper, not the joints, and q̈ depends on both) — and the action to
+//! the free joints' accelerations q̈̂ (n) and, for object tasks, the object's
+//! linear acceleration (3).
 //!
 //! Outputs are standardised: `Φ = μ + σ ⊙ z(s, a)` with the running mean
 //! and standard deviation of the observed targets (σ floored at
@@ -14,12 +16,12 @@ use burn::prelude::*;
 /// The network.
 #[derive(Module, Debug)]
 pub struct Pinn {
-    /// `[obs, a] → hidden → out`.
+    /// `[state, a] → hidden → out`.
     pub mlp: Mlp,
 }
 
 impl Pinn {
-    /// `obs_dim + action_dim → hidden → out_dim`.
+    /// `obs_dim + action_dim → hidden → out_dim`, `obs_dim` the state's width.
     pub fn new(
         obs_dim: usize,
         action_dim: usize,
@@ -32,10 +34,10 @@ impl Pinn {
         }
     }
 
-    /// Standardised prediction `z` `[B, out]` for normalised observations
-    /// `x_obs` `[B, obs]` and actions `[B, A]`.
-    pub fn forward(&self, x_obs: Tensor<2>, action: Tensor<2>) -> Tensor<2> {
-        self.mlp.forward(Tensor::cat(vec![x_obs, action], 1))
+    /// Standardised prediction `z` `[B, out]` for states `[B, obs]` and
+    /// actions `[B, A]`.
+    pub fn forward(&self, state: Tensor<2>, action: Tensor<2>) -> Tensor<2> {
+        self.mlp.forward(Tensor::cat(vec![state, action], 1))
     }
 }
 

@@ -1,0 +1,176 @@
+//! The residual measures physics: a PINN trained on recorded, annotated
+//! FetchReach transitions (Cartesian control, random actions) drives the
+//! torque-scaled residual of *held-out* steps, `S⁻¹(M Φ(s, a) + b − τ̄)`,
+//! far below what an untrained Φ leaves, toward the level at which the
+//! annotation closes with the observed acceleration.
+//! Not an algebraic identity: Φ sees only (s, a) and must learn the
+//! controller and the arm's dynamics from data.
+
+use burn::prelude::*;
+use piper_actor::env::control::ControlMode;
+use piper_actor::env::fetch::{EnvConfig, FetchEnv, Preset, ResetOverrides};
+use piper_actor::record::{Origin, record};
+use piper_learner::algo::{ActorPenalty, Losses};
+use piper_learner::batch::{Row, TensorBatch};
+use piper_learner::nets::seeded_init;
+use piper_learner::physics::data::physics_batch;
+use piper_learner::physics::{Physics, PhysicsConfig, TaskFamily};
+use piper_protocol::transition::Transition;
+
+const TASK: &str = "FetchReach-v4";
+const OBS: usize = 10;
+const ACT: usize = 4;
+
+fn transitions(episodes: u64) -> Vec<Transition> {
+    let mut env = FetchEnv::new(&EnvConfig {
+        task: TASK.parse().expect("task"),
+        control: ControlMode::Cartesian,
+        preset: Preset::Gymnasium,
+    })
+    .expect("env");
+    let mut x = 0x2545_f491_4f6c_dd1du64;
+    let mut uniform = move || {
+        x ^= x >> 12;
+        x ^= x << 25;
+        x ^= x >> 27;
+        (x.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let mut out = Vec::new();
+    for e in 0..episodes {
+        let mut obs = env.reset(e, &ResetOverrides::default()).expect("reset");
+        for _ in 0..50 {
+            let a: Vec<f64> = (0..ACT).map(|_| uniform()).collect();
+            let step = env.step(&a).expect("step");
+            out.push(record(&obs, &a, &step, env.annotation(), Origin::default()));
+            obs = step.obs;
+        }
+    }
+    out
+}
+
+/// Inputs standardised with `stats` (mean, sd per observation entry).
+fn batch(ts: &[&Transition], stats: &[(f32, f32)]) -> TensorBatch {
+    let d = Device::flex();
+    let mut x = Vec::new();
+    let mut a = Vec::new();
+    for t in ts {
+        x.extend(
+            t.obs[..OBS]
+                .iter()
+                .zip(stats)
+                .map(|(v, (m, s))| (v - m) / s),
+        );
+        x.extend_from_slice(&t.desired_goal);
+        a.extend_from_slice(&t.action[..ACT]);
+    }
+    let b = ts.len();
+    let z = |c: usize| Tensor::<2>::zeros([b, c], &d);
+    TensorBatch {
+        x: Tensor::<2>::from_data(TensorData::new(x, [b, OBS + 3]), &d),
+        next_x: z(OBS + 3),
+        action: Tensor::<2>::from_data(TensorData::new(a, [b, ACT]), &d),
+        reward: z(1),
+        not_done: z(1),
+        len: b,
+        physics: Some(physics_batch(
+            ts.iter().map(|t| Row::own(t)),
+            ACT,
+            7,
+            false,
+            None,
+            &d,
+        )),
+    }
+}
+
+/// RMS of the torque-scaled residual at the stored actions.
+fn residual_rms(physics: &Physics, b: &TensorBatch) -> f32 {
+    let mut out = Losses::default();
+    let _ = physics.penalty(b, b.action.clone(), &mut out);
+    out.0
+        .iter()
+        .find(|(k, _)| *k == "r_norm")
+        .map(|(_, v)| *v)
+        .expect("r_norm")
+}
+
+#[test]
+fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
+    let data = transitions(80);
+    let (train, held) = data.split_at(data.len() - 500);
+    let stats: Vec<(f32, f32)> = (0..OBS)
+        .map(|k| {
+            let n = train.len() as f32;
+            let m = train.iter().map(|t| t.obs[k]).sum::<f32>() / n;
+            let v = train.iter().map(|t| (t.obs[k] - m).powi(2)).sum::<f32>() / n;
+            (m, v.sqrt().max(1e-3))
+        })
+        .collect();
+    let d = Device::flex();
+    let cfg = PhysicsConfig {
+        enabled: true,
+        lambda: Some(1.0),
+        reach_weight: Some(0.0),
+        pinn_hidden: vec![256, 256],
+        ..PhysicsConfig::default()
+    };
+    let mut physics = seeded_init(&d, 3, || {
+        Physics::new(&cfg, TaskFamily::Reach, false, (OBS, ACT, 7), &d)
+    });
+    for t in train {
+        physics.observe(t);
+    }
+    let held_refs: Vec<&Transition> = held.iter().collect();
+    let held_batch = batch(&held_refs, &stats);
+    let before = residual_rms(&physics, &held_batch);
+    // The annotation's closure: the same residual with the observed q̈.
+    let closure = {
+        let ann: Vec<f32> = held
+            .iter()
+            .flat_map(|t| {
+                (0..7).map(move |i| {
+                    let mq: f32 = (0..7).map(|j| t.mass[i * 9 + j] * t.qdd_obs[j]).sum();
+                    let tau = t.c[i]
+                        + t.tau_rest[i]
+                        + (0..ACT).map(|k| t.a[i * 9 + k] * t.action[k]).sum::<f32>();
+                    (mq + t.bias[i] - tau) / piper_learner::physics::FETCH_TORQUE_SCALE[i]
+                })
+            })
+            .collect();
+        (ann.iter().map(|v| v * v).sum::<f32>() / ann.len() as f32).sqrt()
+    };
+    let mut x = 7u64;
+    let mut out = Losses::default();
+    for i in 0..3000 {
+        let rows: Vec<&Transition> = (0..256)
+            .map(|_| {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                &train[(x >> 33) as usize % train.len()]
+            })
+            .collect();
+        let b = batch(&rows, &stats);
+        let p = b.physics.clone().expect("physics");
+        physics.train_pinn(&b, &p, &mut out);
+        if i % 1000 == 999 {
+            println!(
+                "PINN step {}: held-out residual RMS {:.4}",
+                i + 1,
+                residual_rms(&physics, &held_batch)
+            );
+        }
+    }
+    let after = residual_rms(&physics, &held_batch);
+    println!(
+        "held-out torque-scaled residual RMS: untrained Φ {before:.3}, trained Φ {after:.4}; \
+         annotation closure with q̈_obs {closure:.4} ({} train / {} held-out steps)",
+        train.len(),
+        held.len()
+    );
+    // The weld issue's target is the closure level (≤ 0.1); measured
+    // 2026-12-17: 2.59 → 0.43 here (0.50 after 8000 steps on 9500 steps of
+    // data): the PINN learns most of the dynamics but not yet to closure.
+    assert!(after < 0.25 * before, "{before} → {after}");
+    assert!(after < 0.6, "trained PINN leaves {after}");
+}
