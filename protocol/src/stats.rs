@@ -6,7 +6,7 @@
 use crate::record::{RecordError, check_rate, check_version};
 
 /// Layout version of [`ActorStats`] and [`LearnerStats`]: bump whenever a field changes.
-pub const STATS_LAYOUT_VERSION: u32 = 1;
+pub const STATS_LAYOUT_VERSION: u32 = 2;
 
 /// Progress of one actor process (all counters cumulative since its start).
 #[repr(C)]
@@ -34,6 +34,11 @@ pub struct ActorStats {
     pub rejected_weights: u64,
     /// Transitions that reached no learner (`send` delivered to 0).
     pub undelivered: u64,
+    /// Sends that waited the whole backpressure timeout on the learner's
+    /// full queue: expected flow control while the learner evaluates or
+    /// catches up (those records are sent again), a fault only if it grows
+    /// while the learner is idle.
+    pub backpressure_waits: u64,
     /// When the actor started (Unix ns).
     pub start_unix_ns: u64,
     /// When this record was written (Unix ns).
@@ -110,7 +115,7 @@ mod tests {
 
     #[test]
     fn sizes_are_fixed() {
-        assert_eq!(std::mem::size_of::<ActorStats>(), 88);
+        assert_eq!(std::mem::size_of::<ActorStats>(), 96);
         assert_eq!(std::mem::size_of::<LearnerStats>(), 80);
     }
 

@@ -450,6 +450,7 @@ impl Actor {
             policy_version: u64::from(self.version),
             rejected_weights: self.weights.rejected(),
             undelivered: c.undelivered + c.gave_up,
+            backpressure_waits: c.slow_sends,
             start_unix_ns: self.start_unix_ns,
             unix_ns: unix_time_ns(),
             ..ActorStats::new(self.id)

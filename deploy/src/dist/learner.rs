@@ -836,6 +836,7 @@ impl<'a> Trainer<'a> {
                 episodes = t[1],
                 success,
                 policy_version = v.last.policy_version,
+                backpressure_waits = v.last.backpressure_waits,
                 processes = v.processes,
                 "actor stats"
             );

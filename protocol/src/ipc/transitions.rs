@@ -117,10 +117,12 @@ impl TransitionPublisher {
             // next sends run at full speed instead of paying the timeout each.
             self.counts.slow_sends += 1;
             let c = self.node.try_cleanup_dead_nodes();
-            tracing::warn!(
+            // Expected flow control (the learner evaluating or catching up):
+            // counted in the actor's stats (`backpressure_waits`), not warned.
+            tracing::debug!(
                 elapsed_ms = start.elapsed().as_millis() as u64,
                 cleaned = c.cleanups,
-                "transition send hit the backpressure timeout"
+                "transition send waited the backpressure timeout"
             );
         }
         self.pending += 1;
