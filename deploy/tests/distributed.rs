@@ -579,3 +579,64 @@ fn a_run_name_is_reusable_after_its_processes_were_killed() {
     assert_eq!(json(&dir.join("summary.json"))["env_steps"], 400);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_sigkilled_launcher_leaves_no_process_of_its_run() {
+    let _s = serial();
+    let dir = tmp("kill-launcher");
+    let (p, log) = train(
+        &dir,
+        &[
+            "--actors",
+            "2",
+            "--steps",
+            "200000",
+            "--eval-episodes",
+            "2",
+            "--eval-every",
+            "1000",
+        ],
+    );
+    let sup = p.pid();
+    until(Duration::from_secs(120), "the first evaluations", || {
+        std::fs::read_to_string(dir.join("metrics.csv")).is_ok_and(|m| m.lines().count() >= 3)
+    });
+    let kids: Vec<u32> = children(sup, &[]);
+    assert!(kids.len() >= 3, "learner and 2 actors: {kids:?}");
+    kill9(sup);
+    let start = Instant::now();
+    until(
+        Duration::from_secs(10),
+        "the run's processes to exit",
+        || kids.iter().all(|&k| !alive(k) || is_zombie(k)),
+    );
+    println!(
+        "SIGKILLed launcher: its {} children exited {:.2} s later",
+        kids.len(),
+        start.elapsed().as_secs_f64()
+    );
+    assert!(
+        start.elapsed() < Duration::from_secs(3),
+        "{:?}",
+        start.elapsed()
+    );
+    // The learner stopped as on Ctrl-C: with a checkpoint to resume from.
+    assert!(
+        dir.join("checkpoint").exists() || dir.join("checkpoint.old").exists(),
+        "{}",
+        std::fs::read_to_string(&log).unwrap_or_default()
+    );
+    drop(p);
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_file(&log);
+}
+
+/// Exited but not yet reaped (its parent, the killed launcher, is gone:
+/// init reaps it soon).
+fn is_zombie(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| {
+        s.rsplit(')')
+            .next()
+            .is_some_and(|r| r.trim_start().starts_with('Z'))
+    })
+}
