@@ -62,7 +62,25 @@ fn resume_continues_exactly_where_the_checkpoint_left_off() {
     let (whole, split) = (tmp("whole"), tmp("split"));
     ok(&train(&whole, &["--steps", "2000"]));
     ok(&train(&split, &["--steps", "1500"]));
+    // As if the interrupted run had evaluated past its last checkpoint: the
+    // resumed run drops that row instead of repeating its step.
+    let csv = split.join("metrics.csv");
+    let mut text = std::fs::read_to_string(&csv).expect("metrics.csv");
+    let last = text.lines().last().expect("a row").to_string();
+    let cells: Vec<&str> = last.splitn(2, ',').collect();
+    text.push_str(&format!("2000,{}\n", cells[1]));
+    std::fs::write(&csv, text).expect("write metrics.csv");
     ok(&train(&split, &["--steps", "2000", "--resume"]));
+    let steps: Vec<u64> = metrics(&split)
+        .iter()
+        .map(|l| {
+            l.split(',')
+                .next()
+                .and_then(|c| c.parse().ok())
+                .expect("env_steps")
+        })
+        .collect();
+    assert!(steps.windows(2).all(|w| w[0] < w[1]), "env_steps {steps:?}");
     // Same policy bits (500 updates after the resume: the optimizer state
     // came back too), same replay, counters and generator, same evaluations.
     for f in ["policy.f32", "replay.bin", "learner.json"] {

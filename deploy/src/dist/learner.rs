@@ -546,7 +546,11 @@ impl<'a> Trainer<'a> {
         shared: &'a Shared,
     ) -> Result<Trainer<'a>> {
         let env = env_config(&cfg)?;
-        let metrics = MetricsCsv::open(&out, metric_columns(&cfg), args.resume)?;
+        let metrics = MetricsCsv::open(
+            &out,
+            metric_columns(&cfg),
+            args.resume.then_some(state.next_eval),
+        )?;
         let now = Instant::now();
         Ok(Trainer {
             eval_env: FetchEnv::new(&env).context("build the evaluation environment")?,

@@ -208,7 +208,8 @@ impl InProcess {
             .name("actor-0".into())
             .spawn(move || actor_thread(wcfg, aspec, arx, atx))
             .context("spawn the actor thread")?;
-        let metrics = MetricsCsv::open(out, metric_columns(&cfg), resume)?;
+        let metrics =
+            MetricsCsv::open(out, metric_columns(&cfg), resume.then_some(state.next_eval))?;
         let mut run = InProcess {
             eval_env: FetchEnv::new(&env).context("build the evaluation environment")?,
             cfg,

@@ -83,23 +83,40 @@ pub struct MetricsCsv {
 }
 
 impl MetricsCsv {
-    /// Opens (appending on resume) `dir/metrics.csv`; `extra` are the loss columns.
-    pub fn open(dir: &Path, extra: Vec<&'static str>, append: bool) -> Result<MetricsCsv> {
+    /// Opens `dir/metrics.csv` for a new run (`resume_before = None`: a new
+    /// file) or a resumed one: the rows of evaluations at env steps below
+    /// `resume_before` (those the checkpoint had done) are kept, later ones
+    /// (written after the checkpoint by the interrupted run) dropped, so the
+    /// file's `env_steps` stay unique and increasing. `extra` are the loss
+    /// columns.
+    pub fn open(
+        dir: &Path,
+        extra: Vec<&'static str>,
+        resume_before: Option<u64>,
+    ) -> Result<MetricsCsv> {
         let path = dir.join("metrics.csv");
-        let exists = path.exists();
-        let mut file = std::fs::OpenOptions::new()
-            .create(true)
-            .append(append)
-            .write(true)
-            .truncate(!append)
+        let mut header: Vec<&str> = BASE_COLUMNS.to_vec();
+        header.extend(&extra);
+        let mut text = format!("{}\n", header.join(","));
+        if let Some(limit) = resume_before
+            && let Ok(old) = std::fs::read_to_string(&path)
+        {
+            for line in old.lines().skip(1) {
+                let step = line.split(',').next().and_then(|c| c.parse::<u64>().ok());
+                if step.is_some_and(|s| s < limit) {
+                    text.push_str(line);
+                    text.push('\n');
+                }
+            }
+        }
+        let tmp = dir.join("metrics.csv.tmp");
+        std::fs::write(&tmp, &text)
+            .and_then(|()| std::fs::rename(&tmp, &path))
+            .with_context(|| format!("write {}", path.display()))?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
             .open(&path)
             .with_context(|| format!("open {}", path.display()))?;
-        if !(append && exists) {
-            let mut header: Vec<&str> = BASE_COLUMNS.to_vec();
-            header.extend(&extra);
-            writeln!(file, "{}", header.join(","))
-                .with_context(|| format!("write {}", path.display()))?;
-        }
         Ok(MetricsCsv { file, extra, path })
     }
 
