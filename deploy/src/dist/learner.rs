@@ -27,6 +27,7 @@
 use super::{
     BACKLOG, HEARTBEAT_EVERY, check_run_name, ipc_config, read_config, seconds, wire_algo,
 };
+use crate::train::checkpoint;
 use crate::train::inproc::{env_config, new_learner};
 use crate::train::metrics::{DistSummary, Means, MetricsCsv, Summary};
 use crate::train::metrics::{EvalPoint, evaluate_policy, metric_columns, record_eval};
@@ -107,43 +108,14 @@ struct DistState {
     rejected_transport: u64,
 }
 
-/// Writes `out/checkpoint` atomically enough: into `checkpoint.tmp`, then
-/// the old one is moved aside, the new one into place, the old one removed.
-fn save_checkpoint(out: &Path, learner: &Learner, state: &DistState) -> Result<PathBuf> {
-    let tmp = out.join("checkpoint.tmp");
-    let dst = out.join("checkpoint");
-    let old = out.join("checkpoint.old");
-    for d in [&tmp, &old] {
-        if d.exists() {
-            std::fs::remove_dir_all(d).with_context(|| format!("clear {}", d.display()))?;
-        }
-    }
-    learner.save(&tmp)?;
-    let path = tmp.join("trainer.json");
-    std::fs::write(&path, serde_json::to_string(state)?)
-        .with_context(|| format!("write {}", path.display()))?;
-    if dst.exists() {
-        std::fs::rename(&dst, &old).with_context(|| format!("move {}", dst.display()))?;
-    }
-    std::fs::rename(&tmp, &dst).with_context(|| format!("move {}", tmp.display()))?;
-    if old.exists() {
-        std::fs::remove_dir_all(&old).with_context(|| format!("remove {}", old.display()))?;
-    }
-    Ok(dst)
-}
-
 /// Loads `out/checkpoint` (or `checkpoint.old` if a crash hit the swap).
 fn load_checkpoint(out: &Path, learner: &mut Learner) -> Result<DistState> {
-    let mut dir = out.join("checkpoint");
-    if !dir.exists() && out.join("checkpoint.old").exists() {
-        dir = out.join("checkpoint.old");
-    }
-    if !dir.exists() {
+    let Some(dir) = checkpoint::dir_to_load(out) else {
         bail!(
             "--resume: {} holds no checkpoint (the first one is written after run.checkpoint_every env steps)",
             out.display()
         );
-    }
+    };
     learner
         .load(&dir)
         .with_context(|| format!("resume from {}", dir.display()))?;
@@ -779,7 +751,7 @@ impl<'a> Trainer<'a> {
         st.wall_s = self.wall();
         st.rejected_transport = self.rejected_transport();
         st.summary.rejected = self.rejected();
-        let dir = save_checkpoint(&self.out, &self.learner, &st)?;
+        let dir = checkpoint::write(&self.out, &self.learner, &st)?;
         self.checkpointed_at = Some(self.state.env_steps);
         tracing::info!(env_steps = self.state.env_steps, dir = %dir.display(), "checkpoint");
         Ok(())

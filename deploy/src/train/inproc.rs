@@ -12,6 +12,7 @@
 //! checkpoints only at episode boundaries, so the actor's state is its
 //! episode counters and generator.
 
+use super::checkpoint;
 use super::metrics::{
     EvalPoint, Means, MetricsCsv, Summary, evaluate_policy, metric_columns, record_eval,
 };
@@ -181,8 +182,9 @@ impl InProcess {
             next_checkpoint: cfg.run.checkpoint_every,
             ..TrainerState::default()
         };
-        let ckpt = out.join("checkpoint");
         if resume {
+            let ckpt = checkpoint::dir_to_load(out)
+                .with_context(|| format!("--resume: {} holds no checkpoint", out.display()))?;
             learner
                 .load(&ckpt)
                 .with_context(|| format!("resume from {}", ckpt.display()))?;
@@ -330,28 +332,16 @@ impl InProcess {
     fn checkpoint(&mut self) -> Result<()> {
         self.send(ToActor::State)?;
         let worker = self.recv_state()?;
-        let tmp = self.out.join("checkpoint.tmp");
-        let dst = self.out.join("checkpoint");
-        if tmp.exists() {
-            std::fs::remove_dir_all(&tmp).with_context(|| format!("clear {}", tmp.display()))?;
-        }
-        self.learner.save(&tmp)?;
         let mut st = self.state.clone();
         st.wall_s = self.wall();
         st.worker = Some(worker);
-        let path = tmp.join("trainer.json");
-        std::fs::write(&path, serde_json::to_string(&st)?)
-            .with_context(|| format!("write {}", path.display()))?;
-        if dst.exists() {
-            std::fs::remove_dir_all(&dst).with_context(|| format!("replace {}", dst.display()))?;
-        }
-        std::fs::rename(&tmp, &dst).with_context(|| format!("move {}", dst.display()))?;
+        let dst = checkpoint::write(&self.out, &self.learner, &st)?;
         tracing::info!(env_steps = self.state.env_steps, dir = %dst.display(), "checkpoint");
         Ok(())
     }
 
     fn at_boundary(&self) -> bool {
-        let ep = 50 * self.cfg.run.n_envs as u64;
+        let ep = (self.eval_env.params().max_episode_steps * self.cfg.run.n_envs) as u64;
         self.state.env_steps.is_multiple_of(ep)
     }
 

@@ -4,6 +4,7 @@
 //! [`crate::dist::launcher`]), with `--inproc` in one process
 //! ([`inproc::InProcess`]).
 
+pub mod checkpoint;
 pub mod inproc;
 pub mod metrics;
 pub mod preset;
