@@ -5,6 +5,8 @@
 //!   payload is the flat vector of [`policy`]).
 //! - [`stats`] and [`control`]: progress, heartbeat and shutdown records.
 //! - [`service`]: the service naming scheme `piper/<run>/<service>`.
+//! - [`fetch`]: the Fetch facts every crate shares (dofs, effort limits,
+//!   control period, observation layout).
 //! - With the `ipc` feature, [`ipc`]: the iceoryx2 ports over all of them.
 //!
 //! Every shared-memory record is `#[repr(C)]` plain data with a manual
@@ -13,6 +15,7 @@
 //! depend on iceoryx2.
 
 pub mod control;
+pub mod fetch;
 #[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod policy;

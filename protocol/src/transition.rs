@@ -15,7 +15,7 @@ pub const GOAL: usize = 3;
 /// Largest action (torque mode: one per robot dof).
 pub const MAX_ACTION: usize = 9;
 /// Robot dofs (7 arm joints, 2 fingers).
-pub const DOF: usize = 9;
+pub const DOF: usize = crate::fetch::ROBOT_DOFS;
 
 /// Contact quantities of the step.
 #[repr(C)]

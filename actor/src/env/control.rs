@@ -51,9 +51,9 @@ use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
 use std::str::FromStr;
 
 /// Robot dofs: 7 arm joints, right finger, left finger.
-pub const N: usize = 9;
+pub const N: usize = piper_protocol::fetch::ROBOT_DOFS;
 /// Arm joints among them.
-pub const ARM: usize = 7;
+pub const ARM: usize = piper_protocol::fetch::ARM_DOFS;
 /// n×n matrix.
 pub type MatN = SMatrix<f64, N, N>;
 /// n-vector.
@@ -61,10 +61,7 @@ pub type VecN = SVector<f64, N>;
 /// Task-space 6-vector (linear; angular).
 type Vec6 = SVector<f64, 6>;
 
-/// Effort limits of the Fetch robot's joints (N·m; N for the fingers), from
-/// Fetch Robotics' URDF: shoulder pan, shoulder lift, upper-arm roll, elbow
-/// flex, forearm roll, wrist flex, wrist roll, right and left finger.
-pub const EFFORT_LIMITS: [f64; N] = [33.82, 131.76, 76.94, 66.18, 29.35, 25.7, 7.36, 60.0, 60.0];
+pub use piper_protocol::fetch::EFFORT_LIMITS;
 
 /// Gymnasium's displacement per unit action (m).
 pub const ACTION_SCALE: f64 = 0.05;

@@ -95,8 +95,7 @@ use super::fetch::Observation;
 use super::task::TaskKind;
 use nalgebra::Vector3;
 
-/// Control period (s).
-const DT: f64 = 0.04;
+use piper_protocol::fetch::{CONTROL_PERIOD as DT, object_obs, reach_obs};
 
 type V3 = Vector3<f64>;
 
@@ -226,7 +225,11 @@ struct View {
 impl View {
     fn parse(kind: TaskKind, obs: &Observation) -> Option<View> {
         let o = &obs.observation;
-        let want = if kind == TaskKind::Reach { 10 } else { 25 };
+        let want = if kind == TaskKind::Reach {
+            reach_obs::FINGER_VEL.end
+        } else {
+            object_obs::FINGER_VEL.end
+        };
         if o.len() != want
             || !o.iter().all(|x| x.is_finite())
             || !obs.desired_goal.iter().all(|x| x.is_finite())
@@ -234,27 +237,27 @@ impl View {
             return None;
         }
         let v = |i: usize| V3::new(o[i], o[i + 1], o[i + 2]);
-        let grip = v(0);
+        let grip = v(object_obs::GRIP_POS.start);
         let goal = V3::from(obs.desired_goal);
         Some(if kind == TaskKind::Reach {
-            let grip_vel = v(5) / DT;
+            let grip_vel = v(reach_obs::GRIP_VEL.start) / DT;
             View {
                 grip,
                 grip_vel,
                 obj: grip,
                 obj_vel: grip_vel,
                 goal,
-                fingers: 0.5 * (o[3] + o[4]),
+                fingers: 0.5 * (o[reach_obs::FINGERS.start] + o[reach_obs::FINGERS.start + 1]),
             }
         } else {
-            let grip_vel = v(20) / DT;
+            let grip_vel = v(object_obs::GRIP_VEL.start) / DT;
             View {
                 grip,
                 grip_vel,
-                obj: v(3),
-                obj_vel: v(14) / DT + grip_vel,
+                obj: v(object_obs::OBJECT_POS.start),
+                obj_vel: v(object_obs::OBJECT_REL_VEL.start) / DT + grip_vel,
                 goal,
-                fingers: 0.5 * (o[9] + o[10]),
+                fingers: 0.5 * (o[object_obs::FINGERS.start] + o[object_obs::FINGERS.start + 1]),
             }
         })
     }

@@ -14,6 +14,7 @@
 use crate::batch::Row;
 use burn::prelude::*;
 use piper_oracle::{Data, Model, jacobian, kinematics};
+use piper_protocol::fetch::object_velocity;
 use piper_protocol::transition::{DOF, MAX_ACTION};
 
 /// Physics tensors of a batch (plain device).
@@ -121,7 +122,7 @@ pub struct ArmModel {
 }
 
 /// Control period of the Fetch tasks (s).
-pub const DT: f32 = 0.04;
+pub const DT: f32 = piper_protocol::fetch::CONTROL_PERIOD as f32;
 
 fn t2(v: Vec<f32>, rows: usize, cols: usize, d: &Device) -> Tensor<2> {
     Tensor::<2>::from_data(TensorData::new(v, [rows, cols]), d)
@@ -164,11 +165,10 @@ pub fn physics_batch<'a>(
         let (mut m, mut mu, mut nrm, mut imp, mut grasped, mut touched) =
             (vec![], vec![], vec![], vec![], vec![], vec![]);
         for Row { t, .. } in rows.clone() {
+            let (v, v2) = (object_velocity(&t.obs), object_velocity(&t.next_obs));
             for k in 0..3 {
-                let v = (t.obs[14 + k] + t.obs[20 + k]) / DT;
-                let v2 = (t.next_obs[14 + k] + t.next_obs[20 + k]) / DT;
-                vel.push(v);
-                acc.push((v2 - v) / DT);
+                vel.push(v[k]);
+                acc.push((v2[k] - v[k]) / DT);
             }
             let k = &t.contact;
             m.push(k.object_mass);

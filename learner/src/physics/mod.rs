@@ -35,10 +35,18 @@ use piper_protocol::transition::{DOF, Transition};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Fetch joint effort limits (N·m, N for the finger slides): the default
-/// per-joint torque scale of the residual.
-pub const FETCH_TORQUE_SCALE: [f32; DOF] =
-    [33.82, 131.76, 76.94, 66.18, 29.35, 25.7, 7.36, 60.0, 60.0];
+/// The Fetch joint effort limits (N·m, N for the finger slides,
+/// [`piper_protocol::fetch::EFFORT_LIMITS`]) in f32: the default per-joint
+/// torque scale of the residual.
+pub const FETCH_TORQUE_SCALE: [f32; DOF] = {
+    let mut s = [0.0f32; DOF];
+    let mut i = 0;
+    while i < DOF {
+        s[i] = piper_protocol::fetch::EFFORT_LIMITS[i] as f32;
+        i += 1;
+    }
+    s
+};
 
 /// `[physics]`: PIPER's settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -274,10 +282,10 @@ impl Physics {
         self.raw.clear();
         self.raw.extend_from_slice(&t.qdd_obs[..self.n]);
         if self.family.has_object() {
+            let v = piper_protocol::fetch::object_velocity(&t.obs);
+            let v2 = piper_protocol::fetch::object_velocity(&t.next_obs);
             for k in 0..3 {
-                let v = (t.obs[14 + k] + t.obs[20 + k]) / data::DT;
-                let v2 = (t.next_obs[14 + k] + t.next_obs[20 + k]) / data::DT;
-                self.raw.push((v2 - v) / data::DT);
+                self.raw.push((v2[k] - v[k]) / data::DT);
             }
         }
         self.targets.update(&self.raw);
