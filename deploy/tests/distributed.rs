@@ -640,3 +640,42 @@ fn is_zombie(pid: u32) -> bool {
             .is_some_and(|r| r.trim_start().starts_with('Z'))
     })
 }
+
+#[test]
+fn sigterm_to_the_launcher_ends_the_run_with_a_checkpoint_and_exit_0() {
+    let _s = serial();
+    let dir = tmp("term-launcher");
+    let (p, log) = train(
+        &dir,
+        &[
+            "--actors",
+            "1",
+            "--steps",
+            "200000",
+            "--eval-episodes",
+            "2",
+            "--eval-every",
+            "1000",
+        ],
+    );
+    let sup = p.pid();
+    until(Duration::from_secs(120), "the first evaluations", || {
+        std::fs::read_to_string(dir.join("metrics.csv")).is_ok_and(|m| m.lines().count() >= 4)
+    });
+    let kids = children(sup, &[]);
+    let s = Command::new("kill")
+        .args(["-TERM", &sup.to_string()])
+        .status()
+        .expect("kill");
+    assert!(s.success());
+    let o = p.wait(Duration::from_secs(60));
+    ok(&o, &log);
+    assert!(kids.iter().all(|&k| !alive(k) || is_zombie(k)), "{kids:?}");
+    assert!(
+        dir.join("checkpoint").join("trainer.json").exists(),
+        "{}",
+        std::fs::read_to_string(&log).unwrap_or_default()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_file(&log);
+}

@@ -14,7 +14,7 @@
 //!   checkpoint.
 //! - SIGINT/SIGTERM (caught through iceoryx2): a `Shutdown` command to every
 //!   process (the learner checkpoints), then a wait, then SIGKILL for the
-//!   ones still running.
+//!   ones still running; exit status 0 once the checkpoint is written.
 //! - The launcher itself killed (SIGKILL, a crash): every child gets SIGTERM
 //!   from the kernel (`PR_SET_PDEATHSIG`) and stops as on Ctrl-C, the learner
 //!   with a checkpoint; nothing of the run is left running.
@@ -319,7 +319,12 @@ pub fn launch(args: &Args, cfg: &TrainConfig, out: &Path) -> Result<()> {
                 "the learner (pid {pid}) died: {status} (its error, if any, is above); the actors were stopped; there is no checkpoint to resume from yet"
             )
         }
-        End::Interrupted => bail!("interrupted; the learner saved a checkpoint: {resume}"),
+        // A requested stop is not a failure: exit 0 once the checkpoint is there.
+        End::Interrupted if crate::train::checkpoint::dir_to_load(out).is_some() => {
+            tracing::info!("run stopped on request with a checkpoint: {resume}");
+            Ok(())
+        }
+        End::Interrupted => bail!("interrupted before the learner wrote a checkpoint"),
         End::ActorFailing(id, status) => bail!(
             "actor {id} crashed {MAX_RESTARTS} times (last: {status}); run stopped: fix the cause, then {resume}"
         ),
