@@ -1,11 +1,7 @@
 //! `piper`: the one user-facing command of PIPER.
 
-mod bench_cmd;
-mod bench_ipc;
-mod bench_learn;
-mod bench_system;
-mod bench_updates;
-mod dist;
+mod bench;
+mod distributed;
 mod env_cmd;
 mod oracle_cmd;
 mod train;
@@ -45,13 +41,13 @@ enum Command {
     /// checkpoints into the run directory).
     Train(train::Args),
     /// Benchmarks (environment steps/s, IPC transport).
-    Bench(bench_cmd::Args),
+    Bench(bench::Args),
     /// The learner process of a distributed run (`piper train` starts it;
     /// or start it by hand, see `piper train --prepare`).
-    Learner(dist::learner::LearnerArgs),
+    Learner(distributed::learner::LearnerArgs),
     /// An actor process of a distributed run (`piper train` starts them;
     /// or start them by hand, see `piper train --prepare`).
-    Actor(dist::actor::ActorArgs),
+    Actor(distributed::actor::ActorArgs),
 }
 
 fn main() -> ExitCode {
@@ -62,10 +58,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Oracle(args) => oracle_cmd::run(&args),
         Command::Env(args) => env_cmd::run(&args),
-        Command::Bench(args) => bench_cmd::run(&args),
+        Command::Bench(args) => bench::run(&args),
         Command::Train(args) => train::run(&args),
-        Command::Learner(args) => dist::learner::run(&args),
-        Command::Actor(args) => dist::actor::run(&args),
+        Command::Learner(args) => distributed::learner::run(&args),
+        Command::Actor(args) => distributed::actor::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

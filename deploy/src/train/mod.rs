@@ -1,7 +1,7 @@
 //! `piper train`: resolve the configuration, prepare the run directory, and
 //! train: by default distributed (`piper learner` and `--actors N` `piper
 //! actor` processes over iceoryx2, launched and supervised by
-//! [`crate::dist::launcher`]), with `--inproc` in one process
+//! [`crate::distributed::launcher`]), with `--inproc` in one process
 //! ([`inproc::InProcess`]).
 
 pub mod checkpoint;
@@ -49,7 +49,7 @@ pub struct Args {
     /// Continue the run in `--out` from its last checkpoint.
     #[arg(long)]
     pub resume: bool,
-    // Distributed mode (crate::dist), the default unless --inproc.
+    // Distributed mode (crate::distributed), the default unless --inproc.
     /// Actor processes (default: cores − 1, at least 1); ignored with --inproc.
     #[arg(long)]
     pub actors: Option<usize>,
@@ -150,7 +150,7 @@ pub fn run(args: &Args) -> Result<()> {
     let path = out.join("config.toml");
     std::fs::write(&path, cfg.to_toml()).with_context(|| format!("write {}", path.display()))?;
     if !args.inproc {
-        return crate::dist::launcher::launch(args, &cfg, &out);
+        return crate::distributed::launcher::launch(args, &cfg, &out);
     }
     tracing::info!(
         task = %cfg.run.task,

@@ -8,7 +8,7 @@
 //! burn's `flex` backend runs matrix products through the `gemm` crate
 //! (AVX-512 kernels with the `x86-v4` feature, AVX2 otherwise), one thread.
 
-use crate::bench_cmd::load_average;
+use super::load_average;
 use anyhow::{Result, anyhow, bail};
 use piper_learner::config::{AlgoName, TrainConfig};
 use piper_learner::learner::{EnvDims, Learner};

@@ -5,7 +5,7 @@
 //! 95 % within `--within` steps. Every run keeps its directory
 //! (`<out>/<task>-<algo>-<seed>`) with config, metrics and summary.
 
-use crate::bench_cmd::load_average;
+use super::load_average;
 use crate::train::{self, inproc::InProcess};
 use anyhow::Result;
 use piper_learner::config::AlgoName;

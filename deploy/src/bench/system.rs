@@ -16,7 +16,7 @@
 //! give the ingest-window rate (first → last transition), the learner idle
 //! fraction (training thread waiting for transitions) and the mean policy lag.
 
-use crate::bench_cmd::load_average;
+use super::load_average;
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use std::path::{Path, PathBuf};

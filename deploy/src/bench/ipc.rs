@@ -14,7 +14,7 @@
 //!   `publish()` call (validation, loan, copy, send, notify) → the actor
 //!   holds a validated copy; the first 10 % (page first-touch) are dropped.
 
-use crate::bench_cmd::load_average;
+use super::load_average;
 use anyhow::{Context, Result, bail};
 use piper_protocol::ipc::{
     IpcConfig, PiperNode, TransitionPublisher, TransitionSubscriber, Waiter, WeightsPublisher,

@@ -4,6 +4,7 @@
 //! random actions, a reset every 50 steps (next seed), timed over the loop,
 //! `--repeats` times; the machine load is printed before and after.
 
+use super::load_average;
 use anyhow::Result;
 use piper_actor::env::control::ControlMode;
 use piper_actor::env::fetch::{EnvConfig, FetchEnv, Preset, ResetOverrides};
@@ -12,29 +13,8 @@ use rand::RngExt;
 use serde::Serialize;
 use std::time::Instant;
 
-/// Arguments of `piper bench`.
 #[derive(clap::Args)]
-pub struct Args {
-    #[command(subcommand)]
-    what: What,
-}
-
-#[derive(clap::Subcommand)]
-enum What {
-    /// Env steps/s per core, random actions, reset every 50 steps.
-    Env(EnvArgs),
-    /// Learner gradient updates/s (SAC, TD3, TQC at the sizes).
-    Updates(crate::bench_updates::UpdatesArgs),
-    /// Learning curves: `piper train` over several seeds, steps to 95 %.
-    Learn(crate::bench_learn::LearnArgs),
-    /// iceoryx2 transport: transitions/s (1 -> 1, P -> 1) and weights broadcast latency.
-    Ipc(crate::bench_ipc::IpcArgs),
-    /// Whole system: env steps/s in-process and with 1, 2, 4 actor processes; learner idle fraction.
-    System(crate::bench_system::SystemArgs),
-}
-
-#[derive(clap::Args)]
-struct EnvArgs {
+pub struct EnvArgs {
     /// Tasks to measure.
     #[arg(
         long,
@@ -69,29 +49,7 @@ struct Row {
     load_after: [f64; 3],
 }
 
-/// The 1-, 5- and 15-minute load averages (zeros where /proc is absent).
-pub fn load_average() -> [f64; 3] {
-    let text = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    let mut it = text.split_whitespace().map(|t| t.parse().unwrap_or(0.0));
-    [
-        it.next().unwrap_or(0.0),
-        it.next().unwrap_or(0.0),
-        it.next().unwrap_or(0.0),
-    ]
-}
-
-/// Runs `piper bench`.
-pub fn run(args: &Args) -> Result<()> {
-    match &args.what {
-        What::Env(a) => run_env(a),
-        What::Ipc(a) => crate::bench_ipc::run(a),
-        What::Updates(a) => crate::bench_updates::run(a),
-        What::Learn(a) => crate::bench_learn::run(a),
-        What::System(a) => crate::bench_system::run(a),
-    }
-}
-
-fn run_env(a: &EnvArgs) -> Result<()> {
+pub fn run(a: &EnvArgs) -> Result<()> {
     if !a.json {
         println!(
             "piper bench env: {} steps x {} repeats, {} control, random actions, reset every 50",
