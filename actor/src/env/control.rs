@@ -2,7 +2,8 @@
 //!
 //! * `cartesian` (default) keeps Gymnasium's action meaning — `a[0..3]` a
 //!   gripper displacement command (0.05 m per unit), `a[3]` the finger command
-//!   — and reproduces Gymnasium's mocap weld (spec §10): each control step the
+//!   — and reproduces Gymnasium's mocap weld (as `bench/weld_reference.py`
+//!   measures it on MuJoCo): each control step the
 //!   target moves to `x_t + 0.05·a`, and the gripper is pulled toward it by a
 //!   critically damped second-order response re-evaluated every 2 ms physics
 //!   substep, stiff when something blocks it. The controller is a
@@ -505,5 +506,109 @@ pub fn torque_affine(limits: &[f64; N]) -> Affine {
         a: MatN::from_diagonal(&VecN::from_column_slice(limits)),
         c: VecN::zeros(),
         action_dim: N,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state() -> RobotState {
+        // A synthetic but well-conditioned state.
+        let mut mass = MatN::identity() * 2.0;
+        for i in 0..N {
+            for j in 0..N {
+                if i != j {
+                    mass[(i, j)] = 0.1 / (1.0 + (i as f64 - j as f64).abs());
+                }
+            }
+        }
+        let jac = SMatrix::<f64, 6, N>::from_fn(|r, c| {
+            if c < ARM {
+                ((r * 7 + c) as f64 * 0.37).sin()
+            } else {
+                0.0
+            }
+        });
+        RobotState {
+            q: VecN::from_fn(|i, _| 0.1 * i as f64),
+            qd: VecN::from_fn(|i, _| 0.05 * (i as f64 - 4.0)),
+            mass,
+            bias: VecN::from_fn(|i, _| i as f64 - 3.0),
+            jac,
+            jdot_qd: Vec6::from_fn(|i, _| 0.01 * i as f64),
+            grip_quat: UnitQuaternion::from_euler_angles(0.1, -0.2, 0.05),
+            grip_pos: Vector3::new(1.3, 0.7, 0.5),
+        }
+    }
+
+    #[test]
+    fn on_its_reference_the_law_is_its_affine_part() {
+        // With the grip exactly on the reference (and the posture and
+        // damping terms at their s_t values) the feedback vanishes, and the
+        // mean of the substep torques is A a + c — for every action.
+        let s = state();
+        for blocked in [false, true] {
+            let ctl = Cartesian {
+                gains: CartesianGains {
+                    kn: 0.0,
+                    dn: 0.0,
+                    ..CartesianGains::default()
+                },
+                target_quat: UnitQuaternion::identity(),
+                q_rest: SVector::<f64, ARM>::zeros(),
+                blocked_gripper: blocked,
+                damping: VecN::zeros(),
+            };
+            for action in [[0.0; 4], [1.0, -0.5, 0.25, 0.7], [-1.0, 1.0, -1.0, -1.0]] {
+                let plan = ctl.plan(&s, &action, 20, 0.002);
+                let mut mean = VecN::zeros();
+                for k in 0..20 {
+                    let (l, a) = (&plan.ref_lin, &plan.ref_ang);
+                    let e = combine(l.err[k], a.err[k], &plan.e0, &plan.v0);
+                    let v = combine(l.vel[k], a.vel[k], &plan.e0, &plan.v0);
+                    let ang = Vector3::new(e[3], e[4], e[5]);
+                    let grip = GripPose {
+                        x: plan.target + Vector3::new(e[0], e[1], e[2]),
+                        rot: UnitQuaternion::from_scaled_axis(ang) * plan.target_quat,
+                        vel: v,
+                        jac: s.jac,
+                    };
+                    mean += plan.torque(k, &s.q, &s.qd, &grip) / 20.0;
+                }
+                let affine = plan.affine().apply(&action);
+                let err = (mean - affine).amax();
+                assert!(
+                    err < 1e-9 * affine.amax().max(1.0),
+                    "blocked={blocked} {action:?}: {err}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_reference_is_the_welds_free_space_response() {
+        // From rest, one control step of the weld law covers 0.60–0.62 of
+        // the commanded displacement (MuJoCo: 0.59–0.62, see actor/tests/weld.rs).
+        let g = CartesianGains::default();
+        let r = Reference::new(&g, 1.0 / (1.0 + g.weld_compliance * 20.0), 0.002, 20);
+        // e after the last substep: one more semi-implicit Euler step.
+        let (e, v, a) = (r.err[19].0, r.vel[19].0, r.acc[19].0);
+        let v_end = v + 0.002 * a;
+        let e_end = e + 0.002 * v_end;
+        let covered = 1.0 - e_end;
+        assert!((0.60..=0.62).contains(&covered), "{covered}");
+    }
+
+    #[test]
+    fn torque_mode_scales_by_limits() {
+        let aff = torque_affine(&EFFORT_LIMITS);
+        let tau = aff.apply(&[1.0, -1.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(tau[0], 33.82);
+        assert_eq!(tau[1], -131.76);
+        assert_eq!(tau[2], 0.5 * 76.94);
+        assert_eq!(tau[8], 60.0);
+        assert_eq!("torque".parse::<ControlMode>(), Ok(ControlMode::Torque));
+        assert!("joint".parse::<ControlMode>().is_err());
     }
 }
