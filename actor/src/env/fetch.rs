@@ -11,7 +11,7 @@
 //! steps of 2 ms follow, each with the controller's torque for the substep's
 //! state (Cartesian: the weld-like law of [`super::control`]; torque mode:
 //! A a + c held); the fingers of block-gripper tasks are locked at 0 (see
-//! [`super::physics`]). Then the observation, reward and annotation of
+//! [`super::locked_scene`]). Then the observation, reward and annotation of
 //! s_{t+1}: the step-mean torque τ̄ = A a + c + remainder, and b over the
 //! step so that `M(q_t) q̈_obs + b = τ̄` is the step's dynamics (see
 //! [`Annotation::bias`]); rows of locked fingers are zero. Differences from
@@ -24,8 +24,8 @@ use super::annotate::{Annotation, ContactQuantities};
 use super::control::{
     self, ARM, Affine, Cartesian, CartesianGains, ControlMode, GripPose, N, RobotState, VecN,
 };
+use super::locked_scene::LockedScene;
 use super::obs::{ObsLayout, ObsScratch, observe};
-use super::physics::Physics;
 use super::reward::{is_success, reward_single};
 use super::scene::{ContactRole, SceneError};
 use super::task::{TaskId, TaskKind, TaskParams, sample_reset, task_rng};
@@ -141,7 +141,7 @@ pub struct FetchEnv {
     control: ControlMode,
     locked: Locked,
     data: Data,
-    scene: Physics,
+    scene: LockedScene,
     layout: ObsLayout,
     scratch: ObsScratch,
     gripper_body: usize,
@@ -207,7 +207,7 @@ impl FetchEnv {
                 path.display()
             )));
         }
-        let scene = Physics::build(model, &fingers, &(0..N).collect::<Vec<_>>())?;
+        let scene = LockedScene::build(model, &fingers, &(0..N).collect::<Vec<_>>())?;
         let find_site = |n: &str| {
             model
                 .site(n)

@@ -5,8 +5,8 @@
 pub mod annotate;
 pub mod control;
 pub mod fetch;
+pub mod locked_scene;
 pub mod obs;
-pub mod physics;
 pub mod reward;
 pub mod rotations;
 pub mod scene;

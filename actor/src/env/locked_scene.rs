@@ -1,8 +1,8 @@
 //! The scene as the environment drives it, in the oracle model's layout.
 //!
 //! Block-gripper tasks (Reach, Push, Slide) hold the fingers at 0. The
-//! oracle model keeps the finger dofs (the annotation is always over the 7
-//! arm joints and 2 fingers), while the rapier scene is built with the
+//! oracle model keeps the finger dofs (the record keeps their slots, zeroed,
+//! with `free_dofs` = 7), while the rapier scene is built with the
 //! fingers locked at 0 — a 7-dof multibody instead of 9, which is exact for
 //! blocked fingers and makes each physics step cheaper. This bridge maps
 //! states and torques between the two layouts.
@@ -12,7 +12,7 @@ use piper_oracle::Model;
 use piper_oracle::lock::{Locked, lock_joints};
 
 /// A [`Scene`] addressed in the oracle model's qpos/qvel/dof layout.
-pub struct Physics {
+pub struct LockedScene {
     scene: Scene,
     /// The scene model's coordinates in the oracle model (None: identical).
     map: Option<Locked>,
@@ -25,7 +25,7 @@ pub struct Physics {
     tau_s: Vec<f64>,
 }
 
-impl Physics {
+impl LockedScene {
     /// Builds the scene of `model` with the joints `locked` (indices into
     /// `model.joints`) fixed at `model.qpos0`. `robot_dofs` are the oracle
     /// model's robot dofs (the torque vector's layout).
@@ -33,7 +33,7 @@ impl Physics {
         model: &Model,
         locked: &[usize],
         robot_dofs: &[usize],
-    ) -> Result<Physics, SceneError> {
+    ) -> Result<LockedScene, SceneError> {
         let map = if locked.is_empty() {
             None
         } else {
@@ -53,7 +53,7 @@ impl Physics {
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Physics {
+        Ok(LockedScene {
             qpos_s: vec![0.0; scene.nq()],
             qvel_s: vec![0.0; scene.nv()],
             tau_s: vec![0.0; robot.len()],
