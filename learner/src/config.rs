@@ -11,83 +11,28 @@ use crate::algo::td3::Td3Config;
 use crate::algo::tqc::TqcConfig;
 use crate::physics::PhysicsConfig;
 use serde::{Deserialize, Serialize};
-use std::fmt;
-use std::str::FromStr;
 
-/// The algorithms.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum AlgoName {
-    /// Soft Actor-Critic.
-    Sac,
-    /// Twin Delayed DDPG.
-    Td3,
-    /// Truncated Quantile Critics.
-    Tqc,
-    /// Proximal Policy Optimization.
-    Ppo,
-}
+pub use piper_protocol::weights::Algo;
 
-impl AlgoName {
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            AlgoName::Sac => "sac",
-            AlgoName::Td3 => "td3",
-            AlgoName::Tqc => "tqc",
-            AlgoName::Ppo => "ppo",
-        }
-    }
-
-    /// The per-update values an algorithm reports (the metrics columns).
-    pub fn loss_names(self) -> &'static [&'static str] {
-        match self {
-            AlgoName::Sac | AlgoName::Tqc => &[
-                "critic_loss",
-                "actor_loss",
-                "alpha",
-                "alpha_loss",
-                "entropy",
-            ],
-            AlgoName::Td3 => &["critic_loss", "actor_loss"],
-            AlgoName::Ppo => &[
-                "policy_loss",
-                "value_loss",
-                "entropy",
-                "approx_kl",
-                "grad_norm",
-                "std",
-            ],
-        }
-    }
-
-    /// Wire code (weights header).
-    pub fn code(self) -> u32 {
-        match self {
-            AlgoName::Sac => 1,
-            AlgoName::Td3 => 2,
-            AlgoName::Tqc => 3,
-            AlgoName::Ppo => 4,
-        }
-    }
-}
-
-impl fmt::Display for AlgoName {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for AlgoName {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "sac" => Ok(AlgoName::Sac),
-            "td3" => Ok(AlgoName::Td3),
-            "tqc" => Ok(AlgoName::Tqc),
-            "ppo" => Ok(AlgoName::Ppo),
-            other => Err(format!("unknown algorithm '{other}' (sac, td3, tqc, ppo)")),
-        }
+/// The per-update values an algorithm reports (the metrics columns).
+pub fn loss_names(algo: Algo) -> &'static [&'static str] {
+    match algo {
+        Algo::Sac | Algo::Tqc => &[
+            "critic_loss",
+            "actor_loss",
+            "alpha",
+            "alpha_loss",
+            "entropy",
+        ],
+        Algo::Td3 => &["critic_loss", "actor_loss"],
+        Algo::Ppo => &[
+            "policy_loss",
+            "value_loss",
+            "entropy",
+            "approx_kl",
+            "grad_norm",
+            "std",
+        ],
     }
 }
 
@@ -98,7 +43,7 @@ pub struct RunConfig {
     /// Gymnasium id, e.g. `FetchReach-v4`.
     pub task: String,
     /// Algorithm.
-    pub algo: AlgoName,
+    pub algo: Algo,
     /// Seed of everything (networks, noise, episodes).
     pub seed: u64,
     /// Environment steps (transitions) to collect.
@@ -119,7 +64,7 @@ impl Default for RunConfig {
     fn default() -> Self {
         RunConfig {
             task: "FetchReach-v4".into(),
-            algo: AlgoName::Sac,
+            algo: Algo::Sac,
             seed: 0,
             steps: 20_000,
             n_envs: 1,
@@ -345,7 +290,7 @@ mod tests {
     #[test]
     fn round_trips_and_defaults_fill_in() {
         let cfg = TrainConfig::from_toml("[run]\nalgo = \"tqc\"\nsteps = 5\n", "p").expect("ok");
-        assert_eq!(cfg.run.algo, AlgoName::Tqc);
+        assert_eq!(cfg.run.algo, Algo::Tqc);
         assert_eq!(cfg.run.steps, 5);
         assert_eq!(cfg.net, NetConfig::default());
         let back = TrainConfig::from_toml(&cfg.to_toml(), "resolved").expect("round trip");

@@ -15,7 +15,7 @@ use crate::algo::td3::Td3;
 use crate::algo::tqc::Tqc;
 use crate::algo::{ActorPenalty, CheckpointError, Common, Losses, OffPolicy};
 use crate::batch::{InputNorm, Row, TensorBatch, tensor_batch};
-use crate::config::{AlgoName, TrainConfig};
+use crate::config::{Algo, TrainConfig};
 use crate::nets::params::flat_params;
 use crate::noise::LearnerRng;
 use crate::normalize::RunningNorm;
@@ -61,7 +61,8 @@ pub struct Counters {
     pub rollouts: u64,
 }
 
-enum Algo {
+/// The algorithm instance: an off-policy one behind its trait, or PPO.
+enum Agent {
     Off(Box<dyn OffPolicy>),
     Ppo(Box<Ppo>),
 }
@@ -70,7 +71,7 @@ enum Algo {
 pub struct Learner {
     cfg: TrainConfig,
     dims: EnvDims,
-    algo: Algo,
+    algo: Agent,
     replay: Replay,
     rollout: Vec<Transition>,
     norm: RunningNorm,
@@ -109,28 +110,28 @@ impl Learner {
         };
         let (algo, physics) = crate::nets::seeded_init(&device, cfg.run.seed, || {
             let algo = match cfg.run.algo {
-                AlgoName::Sac => Algo::Off(Box::new(Sac::new(common, &cfg.sac, &device))),
-                AlgoName::Td3 => Algo::Off(Box::new(Td3::new(common, &cfg.td3, &device))),
-                AlgoName::Tqc => Algo::Off(Box::new(Tqc::new(common, &cfg.tqc, &device))),
-                AlgoName::Ppo => Algo::Ppo(Box::new(Ppo::new(common, &cfg.ppo, &device))),
+                Algo::Sac => Agent::Off(Box::new(Sac::new(common, &cfg.sac, &device))),
+                Algo::Td3 => Agent::Off(Box::new(Td3::new(common, &cfg.td3, &device))),
+                Algo::Tqc => Agent::Off(Box::new(Tqc::new(common, &cfg.tqc, &device))),
+                Algo::Ppo => Agent::Ppo(Box::new(Ppo::new(common, &cfg.ppo, &device))),
             };
             let physics = cfg.physics.enabled.then(|| {
                 Physics::new(
                     &cfg.physics,
                     TaskFamily::from_task(&cfg.run.task),
-                    cfg.run.algo == AlgoName::Ppo,
+                    cfg.run.algo == Algo::Ppo,
                     (dims.obs_dim, dims.action_dim, dims.free_dofs),
                     &device,
                 )
             });
             (algo, physics)
         });
-        let her_k = if cfg.run.algo == AlgoName::Ppo {
+        let her_k = if cfg.run.algo == Algo::Ppo {
             0
         } else {
             cfg.off_policy.her_k
         };
-        let replay_capacity = if cfg.run.algo == AlgoName::Ppo {
+        let replay_capacity = if cfg.run.algo == Algo::Ppo {
             dims.max_episode_steps
         } else {
             cfg.off_policy.buffer_size
@@ -192,7 +193,7 @@ impl Learner {
 
     /// Whether the algorithm is on-policy (PPO).
     pub fn on_policy(&self) -> bool {
-        matches!(self.algo, Algo::Ppo(_))
+        matches!(self.algo, Agent::Ppo(_))
     }
 
     /// Validates and stores one transition. A rejected record is counted and
@@ -214,8 +215,8 @@ impl Learner {
         }
         self.counters.transitions += 1;
         match self.algo {
-            Algo::Off(_) => self.replay.push(*t),
-            Algo::Ppo(_) => {
+            Agent::Off(_) => self.replay.push(*t),
+            Agent::Ppo(_) => {
                 if t.policy_version == self.counters.policy_version {
                     self.rollout.push(*t);
                 } else {
@@ -234,7 +235,7 @@ impl Learner {
     /// Updates due now (off-policy), or 1 if a PPO rollout is complete.
     pub fn updates_due(&self) -> u64 {
         match self.algo {
-            Algo::Off(_) => {
+            Agent::Off(_) => {
                 let o = &self.cfg.off_policy;
                 if self.counters.transitions < o.learning_starts || self.replay.is_empty() {
                     return 0;
@@ -244,7 +245,7 @@ impl Learner {
                 let owed = (after / o.train_freq + 1) * o.gradient_steps;
                 owed.saturating_sub(self.counters.updates)
             }
-            Algo::Ppo(_) => {
+            Agent::Ppo(_) => {
                 let need = self.cfg.ppo.n_steps * self.cfg.run.n_envs;
                 u64::from(self.rollout.len() >= need)
             }
@@ -258,7 +259,7 @@ impl Learner {
         let mut last = None;
         let norm = self.input_norm();
         match &mut self.algo {
-            Algo::Off(algo) => {
+            Agent::Off(algo) => {
                 for _ in 0..due {
                     let mut batch = Self::sample_batch(
                         &self.replay,
@@ -290,7 +291,7 @@ impl Learner {
                     self.counters.updates += 1;
                 }
             }
-            Algo::Ppo(ppo) => {
+            Agent::Ppo(ppo) => {
                 if due > 0 {
                     let mut roll = std::mem::take(&mut self.rollout);
                     roll.sort_by_key(|t| (t.actor, t.env, t.episode, t.step));
@@ -393,9 +394,9 @@ impl Learner {
     /// The policy's shape.
     pub fn policy_spec(&self) -> PolicySpec {
         let kind = match self.cfg.run.algo {
-            AlgoName::Sac | AlgoName::Tqc => PolicyKind::SquashedGaussian,
-            AlgoName::Td3 => PolicyKind::Deterministic,
-            AlgoName::Ppo => PolicyKind::Gaussian,
+            Algo::Sac | Algo::Tqc => PolicyKind::SquashedGaussian,
+            Algo::Td3 => PolicyKind::Deterministic,
+            Algo::Ppo => PolicyKind::Gaussian,
         };
         let n = self.input_norm();
         PolicySpec {
@@ -413,8 +414,8 @@ impl Learner {
         let mut flat = n.mean;
         flat.extend(n.scale);
         let net = match &self.algo {
-            Algo::Off(a) => flat_params(a.policy()),
-            Algo::Ppo(p) => flat_params(p.policy()),
+            Agent::Off(a) => flat_params(a.policy()),
+            Agent::Ppo(p) => flat_params(p.policy()),
         };
         flat.extend(net);
         flat
@@ -439,8 +440,8 @@ impl Learner {
     pub fn save(&self, dir: &Path) -> Result<(), CheckpointError> {
         std::fs::create_dir_all(dir).map_err(|e| CheckpointError::new(dir, e))?;
         match &self.algo {
-            Algo::Off(a) => a.save(dir)?,
-            Algo::Ppo(p) => p.save(dir)?,
+            Agent::Off(a) => a.save(dir)?,
+            Agent::Ppo(p) => p.save(dir)?,
         }
         if let Some(p) = &self.physics {
             p.save(dir)?;
@@ -480,8 +481,8 @@ impl Learner {
     /// Restores what [`Learner::save`] wrote (same configuration).
     pub fn load(&mut self, dir: &Path) -> Result<(), CheckpointError> {
         match &mut self.algo {
-            Algo::Off(a) => a.load(dir)?,
-            Algo::Ppo(p) => p.load(dir)?,
+            Agent::Off(a) => a.load(dir)?,
+            Agent::Ppo(p) => p.load(dir)?,
         }
         if let Some(p) = &mut self.physics {
             p.load(dir)?;

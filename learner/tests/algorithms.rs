@@ -5,7 +5,7 @@ use burn::prelude::*;
 use piper_learner::algo::entropy::{Entropy, target_entropy};
 use piper_learner::algo::scalar;
 use piper_learner::algo::tqc::{quantile_huber_loss, truncated_pool};
-use piper_learner::config::{AlgoName, TrainConfig};
+use piper_learner::config::{Algo, TrainConfig};
 use piper_learner::learner::{EnvDims, Learner};
 use piper_learner::nets::policy::PolicyNet;
 use piper_protocol::policy::{PolicyKind, PolicySpec};
@@ -152,7 +152,7 @@ fn sparse(a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]) {
     }
 }
 
-fn learner(algo: AlgoName) -> Learner {
+fn learner(algo: Algo) -> Learner {
     let mut cfg = TrainConfig::default();
     cfg.run.algo = algo;
     cfg.run.seed = 11;
@@ -175,7 +175,7 @@ fn learner(algo: AlgoName) -> Learner {
 
 #[test]
 fn every_algorithm_updates_finitely_and_resumes_exactly() {
-    for algo in [AlgoName::Sac, AlgoName::Td3, AlgoName::Tqc, AlgoName::Ppo] {
+    for algo in [Algo::Sac, Algo::Td3, Algo::Tqc, Algo::Ppo] {
         let mut l = learner(algo);
         let w0 = l.policy_weights();
         for t in episodes(4, 0) {
@@ -224,7 +224,7 @@ fn every_algorithm_updates_finitely_and_resumes_exactly() {
 
 #[test]
 fn bad_transitions_are_rejected_counted_and_never_stored() {
-    let mut l = learner(AlgoName::Sac);
+    let mut l = learner(Algo::Sac);
     let mut eps = episodes(1, 0);
     eps[3].obs[2] = f32::NAN;
     eps[5].action_dim = 7;

@@ -7,7 +7,7 @@ use burn::prelude::*;
 use piper_learner::algo::{ActorPenalty, Losses, scalar};
 use piper_learner::batch::Row;
 use piper_learner::batch::TensorBatch;
-use piper_learner::config::{AlgoName, TrainConfig};
+use piper_learner::config::{Algo, TrainConfig};
 use piper_learner::learner::{EnvDims, Learner};
 use piper_learner::nets::params::flat_params;
 use piper_learner::nets::policy::PolicyNet;
@@ -297,7 +297,7 @@ fn sparse(a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]) {
     }
 }
 
-fn learner(algo: AlgoName, physics: Option<f32>) -> Learner {
+fn learner(algo: Algo, physics: Option<f32>) -> Learner {
     let mut cfg = TrainConfig::default();
     cfg.run.algo = algo;
     cfg.run.seed = 9;
@@ -341,7 +341,7 @@ fn episodes() -> Vec<Transition> {
 
 #[test]
 fn lambda_zero_is_the_baseline_bit_for_bit_and_lambda_changes_it() {
-    for algo in [AlgoName::Sac, AlgoName::Td3, AlgoName::Tqc, AlgoName::Ppo] {
+    for algo in [Algo::Sac, Algo::Td3, Algo::Tqc, Algo::Ppo] {
         let mut base = learner(algo, None);
         let mut zero = learner(algo, Some(0.0));
         let mut on = learner(algo, Some(0.5));

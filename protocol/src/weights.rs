@@ -26,9 +26,11 @@ pub const MAX_HIDDEN_WIDTH: u32 = 4096;
 /// Largest accepted parameter count (64 M floats, 256 MB).
 pub const MAX_PARAM_COUNT: u64 = 1 << 26;
 
-/// The training algorithm that produced the weights (wire code of
+/// The training algorithm: what a run's configuration names (`sac`, `td3`,
+/// `tqc`, `ppo`) and what produced a weights message (wire code of
 /// [`WeightsHeader::algo`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 #[repr(u32)]
 pub enum Algo {
     /// Soft actor–critic.
@@ -56,6 +58,35 @@ impl Algo {
     /// The wire code.
     pub fn code(self) -> u32 {
         self as u32
+    }
+
+    /// Lower-case name (configuration files, command line, run names).
+    pub fn name(self) -> &'static str {
+        match self {
+            Algo::Sac => "sac",
+            Algo::Td3 => "td3",
+            Algo::Tqc => "tqc",
+            Algo::Ppo => "ppo",
+        }
+    }
+}
+
+impl std::fmt::Display for Algo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Algo {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "sac" => Ok(Algo::Sac),
+            "td3" => Ok(Algo::Td3),
+            "tqc" => Ok(Algo::Tqc),
+            "ppo" => Ok(Algo::Ppo),
+            other => Err(format!("unknown algorithm '{other}' (sac, td3, tqc, ppo)")),
+        }
     }
 }
 

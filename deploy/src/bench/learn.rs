@@ -8,7 +8,7 @@
 use super::load_average;
 use crate::train::{self, inproc::InProcess};
 use anyhow::Result;
-use piper_learner::config::AlgoName;
+use piper_learner::config::Algo;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -20,7 +20,7 @@ pub struct LearnArgs {
     task: String,
     /// Algorithm.
     #[arg(long, default_value = "sac")]
-    algo: AlgoName,
+    algo: Algo,
     /// Seeds.
     #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
     seeds: Vec<u64>,

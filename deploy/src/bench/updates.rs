@@ -10,7 +10,7 @@
 
 use super::load_average;
 use anyhow::{Result, anyhow, bail};
-use piper_learner::config::{AlgoName, TrainConfig};
+use piper_learner::config::{Algo, TrainConfig};
 use piper_learner::learner::{EnvDims, Learner};
 use piper_learner::physics::PhysicsConfig;
 use piper_protocol::transition::Transition;
@@ -85,15 +85,15 @@ fn setup(name: &str) -> Result<(TrainConfig, EnvDims)> {
         ..reach
     };
     let (algo, hidden, batch, dims) = match name {
-        "sac64" => (AlgoName::Sac, vec![64, 64], 256, reach),
-        "sac256" => (AlgoName::Sac, vec![256, 256], 256, reach),
-        "td3_64" => (AlgoName::Td3, vec![64, 64], 256, reach),
-        "tqc" => (AlgoName::Tqc, vec![512, 512, 512], 2048, push),
+        "sac64" => (Algo::Sac, vec![64, 64], 256, reach),
+        "sac256" => (Algo::Sac, vec![256, 256], 256, reach),
+        "td3_64" => (Algo::Td3, vec![64, 64], 256, reach),
+        "tqc" => (Algo::Tqc, vec![512, 512, 512], 2048, push),
         "tqc_reduced" => {
             // Whatever the FetchPush reduced preset says.
-            let p = crate::train::preset::resolve("FetchPush-v4", AlgoName::Tqc, "reduced")?;
+            let p = crate::train::preset::resolve("FetchPush-v4", Algo::Tqc, "reduced")?;
             (
-                AlgoName::Tqc,
+                Algo::Tqc,
                 p.net.critic_hidden,
                 p.off_policy.batch_size,
                 push,
@@ -221,11 +221,9 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
             filler.fill(&mut l, dims, 100_000)?;
             learners.push((phys, l, filler, Vec::new(), Vec::new()));
         }
-        let per = a.updates.unwrap_or(if cfg.run.algo == AlgoName::Tqc {
-            30
-        } else {
-            300
-        });
+        let per = a
+            .updates
+            .unwrap_or(if cfg.run.algo == Algo::Tqc { 30 } else { 300 });
         let load_before = load_average();
         for (_, l, filler, _, _) in learners.iter_mut() {
             for _ in 0..per.div_ceil(10).max(3) {

@@ -21,7 +21,7 @@
 //!   or no learner to reconnect to after a send reached nobody, ends the
 //!   process with an error (non-zero exit) naming the run.
 
-use super::{check_run_name, env_dims, ipc_config, policy_spec, read_config, seconds, wire_algo};
+use super::{check_run_name, env_dims, ipc_config, policy_spec, read_config, seconds};
 use crate::train::inproc::env_config;
 use anyhow::{Context, Result, anyhow, bail};
 use piper_actor::worker::{ActorWorker, WorkerConfig, WorkerState, WorkerStats, actor_seed};
@@ -94,7 +94,7 @@ pub fn run(args: &ActorArgs) -> Result<()> {
         bail!("--n-envs must be at least 1");
     }
     let spec = policy_spec(&cfg, dims);
-    let layout = WeightsHeader::for_spec(wire_algo(cfg.run.algo), &spec, 0)
+    let layout = WeightsHeader::for_spec(cfg.run.algo, &spec, 0)
         .map_err(|e| anyhow!("policy of {}: {e}", args.config.display()))?
         .layout_hash;
     let mut worker = ActorWorker::new(WorkerConfig {
@@ -130,7 +130,7 @@ pub fn run(args: &ActorArgs) -> Result<()> {
         id: args.actor_id,
         run: args.run.clone(),
         n_envs,
-        on_policy: cfg.run.algo == piper_learner::config::AlgoName::Ppo,
+        on_policy: cfg.run.algo == piper_learner::config::Algo::Ppo,
         rollout_steps: cfg.ppo.n_steps as u64,
         spec,
         worker,

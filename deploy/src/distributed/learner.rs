@@ -24,9 +24,7 @@
 //! checkpoint and `summary.json`, tells the actors to shut down and waits
 //! (briefly) for them to leave.
 
-use super::{
-    BACKLOG, HEARTBEAT_EVERY, check_run_name, ipc_config, read_config, seconds, wire_algo,
-};
+use super::{BACKLOG, HEARTBEAT_EVERY, check_run_name, ipc_config, read_config, seconds};
 use crate::train::checkpoint;
 use crate::train::inproc::{env_config, new_learner};
 use crate::train::metrics::{DistSummary, Means, MetricsCsv, Summary};
@@ -171,7 +169,7 @@ pub fn run(args: &LearnerArgs) -> Result<()> {
         obs_dim: dims.obs_dim,
         action_dim: dims.action_dim,
         spec: learner.policy_spec(),
-        algo: wire_algo(cfg.run.algo),
+        algo: cfg.run.algo,
     };
     let ipc_shared = Arc::clone(&shared);
     let ipc = std::thread::Builder::new()

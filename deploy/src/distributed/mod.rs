@@ -35,13 +35,12 @@ pub mod learner;
 
 use anyhow::{Context, Result, anyhow, bail};
 use piper_actor::env::fetch::{EnvConfig, FetchEnv};
-use piper_learner::config::{AlgoName, TrainConfig};
+use piper_learner::config::{Algo, TrainConfig};
 use piper_learner::learner::EnvDims;
 use piper_protocol::ipc::IpcConfig;
 use piper_protocol::policy::{PolicyKind, PolicySpec};
 use piper_protocol::service::{MAX_RUN_NAME, validate_run_name};
 use piper_protocol::transition::GOAL;
-use piper_protocol::weights::Algo;
 use std::path::Path;
 use std::time::Duration;
 
@@ -96,9 +95,9 @@ pub fn env_dims(env: &EnvConfig) -> Result<EnvDims> {
 /// without building networks.
 pub fn policy_spec(cfg: &TrainConfig, dims: EnvDims) -> PolicySpec {
     let kind = match cfg.run.algo {
-        AlgoName::Sac | AlgoName::Tqc => PolicyKind::SquashedGaussian,
-        AlgoName::Td3 => PolicyKind::Deterministic,
-        AlgoName::Ppo => PolicyKind::Gaussian,
+        Algo::Sac | Algo::Tqc => PolicyKind::SquashedGaussian,
+        Algo::Td3 => PolicyKind::Deterministic,
+        Algo::Ppo => PolicyKind::Gaussian,
     };
     PolicySpec {
         kind,
@@ -110,16 +109,6 @@ pub fn policy_spec(cfg: &TrainConfig, dims: EnvDims) -> PolicySpec {
         } else {
             f32::MAX
         },
-    }
-}
-
-/// The weights header's algorithm code of `algo`.
-pub fn wire_algo(algo: AlgoName) -> Algo {
-    match algo {
-        AlgoName::Sac => Algo::Sac,
-        AlgoName::Td3 => Algo::Td3,
-        AlgoName::Tqc => Algo::Tqc,
-        AlgoName::Ppo => Algo::Ppo,
     }
 }
 
@@ -168,7 +157,7 @@ mod tests {
 
     #[test]
     fn policy_spec_matches_the_learners() {
-        for algo in [AlgoName::Sac, AlgoName::Td3, AlgoName::Tqc, AlgoName::Ppo] {
+        for algo in [Algo::Sac, Algo::Td3, Algo::Tqc, Algo::Ppo] {
             for normalize in [true, false] {
                 let mut cfg = TrainConfig::default();
                 cfg.run.algo = algo;
@@ -178,7 +167,6 @@ mod tests {
                 let (learner, dims) = new_learner(&cfg, &env).expect("learner");
                 assert_eq!(env_dims(&env).expect("dims"), dims);
                 assert_eq!(policy_spec(&cfg, dims), learner.policy_spec(), "{algo}");
-                assert_eq!(wire_algo(algo).code(), algo.code());
             }
         }
     }

@@ -225,7 +225,7 @@ impl Summary {
 /// The metrics.csv columns after [`BASE_COLUMNS`] for a configuration: the
 /// algorithm's losses, PIPER's terms when on, and the transport counters.
 pub fn metric_columns(cfg: &piper_learner::config::TrainConfig) -> Vec<&'static str> {
-    let mut extra: Vec<&'static str> = cfg.run.algo.loss_names().to_vec();
+    let mut extra: Vec<&'static str> = piper_learner::config::loss_names(cfg.run.algo).to_vec();
     if cfg.physics.enabled {
         extra.extend(PHYSICS_COLUMNS);
         extra.extend(piper_learner::physics::JOINT_NAMES);

@@ -11,7 +11,7 @@ pub mod preset;
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
-use piper_learner::config::{AlgoName, TrainConfig};
+use piper_learner::config::{Algo, TrainConfig};
 use std::path::PathBuf;
 
 /// Arguments of `piper train`.
@@ -23,7 +23,7 @@ pub struct Args {
     pub task: String,
     /// Algorithm: sac, td3, tqc, ppo.
     #[arg(long, default_value = "sac")]
-    pub algo: AlgoName,
+    pub algo: Algo,
     /// Seed of networks, noise and episodes.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,

@@ -4,7 +4,7 @@
 //! layer.
 
 use anyhow::{Context, Result, anyhow, bail};
-use piper_learner::config::{AlgoName, TrainConfig};
+use piper_learner::config::{Algo, TrainConfig};
 use std::path::Path;
 
 const REACH: &str = include_str!("../../presets/reach.toml");
@@ -41,7 +41,7 @@ fn merge(base: &mut toml::Table, over: toml::Table) {
 
 /// The configuration for `task` × `algo` with `preset` (`zoo`, `reduced`,
 /// or a path to a TOML file laid over the zoo preset).
-pub fn resolve(task: &str, algo: AlgoName, preset: &str) -> Result<TrainConfig> {
+pub fn resolve(task: &str, algo: Algo, preset: &str) -> Result<TrainConfig> {
     let (file, text) = preset_file(task)?;
     let tables: toml::Table = toml::from_str(text).with_context(|| format!("embedded {file}"))?;
     let mut merged = toml::Table::new();
@@ -99,7 +99,7 @@ mod tests {
             "FetchSlide-v4",
             "FetchPickAndPlace-v4",
         ] {
-            for algo in [AlgoName::Sac, AlgoName::Td3, AlgoName::Tqc, AlgoName::Ppo] {
+            for algo in [Algo::Sac, Algo::Td3, Algo::Tqc, Algo::Ppo] {
                 for preset in ["zoo", "reduced"] {
                     let c = resolve(task, algo, preset).expect("parses");
                     assert_eq!(c.run.algo, algo);
@@ -107,14 +107,14 @@ mod tests {
                 }
             }
         }
-        let push = resolve("FetchPush-v4", AlgoName::Tqc, "zoo").expect("push");
+        let push = resolve("FetchPush-v4", Algo::Tqc, "zoo").expect("push");
         assert_eq!(push.off_policy.batch_size, 2048);
         assert_eq!(push.net.critic_hidden, vec![512, 512, 512]);
         assert_eq!(push.off_policy.tau, 0.05);
         assert_eq!(push.run.steps, 1_000_000);
-        let slide = resolve("FetchSlide-v4", AlgoName::Tqc, "zoo").expect("slide");
+        let slide = resolve("FetchSlide-v4", Algo::Tqc, "zoo").expect("slide");
         assert_eq!(slide.run.steps, 3_000_000);
-        let reach = resolve("FetchReachDense-v4", AlgoName::Sac, "zoo").expect("reach");
+        let reach = resolve("FetchReachDense-v4", Algo::Sac, "zoo").expect("reach");
         assert_eq!(reach.run.steps, 20_000);
         assert_eq!(reach.off_policy.batch_size, 256);
     }
@@ -125,13 +125,13 @@ mod tests {
         std::fs::create_dir_all(&dir).expect("tmp");
         let f = dir.join("mine.toml");
         std::fs::write(&f, "[off_policy]\nbatchsize = 3\n").expect("write");
-        let err = resolve("FetchReach-v4", AlgoName::Sac, &f.display().to_string())
-            .expect_err("unknown key");
+        let err =
+            resolve("FetchReach-v4", Algo::Sac, &f.display().to_string()).expect_err("unknown key");
         assert!(format!("{err:#}").contains("batchsize"), "{err:#}");
         std::fs::write(&f, "[off_policy]\nbatch_size = 3\n").expect("write");
-        let ok = resolve("FetchReach-v4", AlgoName::Sac, &f.display().to_string()).expect("ok");
+        let ok = resolve("FetchReach-v4", Algo::Sac, &f.display().to_string()).expect("ok");
         assert_eq!(ok.off_policy.batch_size, 3);
-        assert!(resolve("FetchReach-v4", AlgoName::Sac, "/no/such.toml").is_err());
+        assert!(resolve("FetchReach-v4", Algo::Sac, "/no/such.toml").is_err());
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
