@@ -218,6 +218,12 @@ impl TrainConfig {
                 message: message.to_string(),
             })
         };
+        if piper_protocol::fetch::TaskKind::from_task_id(&self.run.task).is_none() {
+            return bad(
+                "run.task",
+                "not a Fetch task id (FetchReach-v4, FetchPush-v4, FetchSlide-v4, FetchPickAndPlace-v4 or a …Dense-v4)",
+            );
+        }
         if self.run.n_envs == 0 {
             return bad("run.n_envs", "must be at least 1");
         }

@@ -20,7 +20,7 @@ use crate::nets::params::flat_params;
 use crate::noise::LearnerRng;
 use crate::normalize::RunningNorm;
 use crate::physics::data::{ArmModel, physics_batch};
-use crate::physics::{Physics, TaskFamily};
+use crate::physics::{Physics, TaskKind};
 use crate::replay::{Batch, Replay, ReplayConfig, RewardFn};
 use burn::prelude::*;
 use piper_protocol::policy::{PolicyKind, PolicySpec, policy_input};
@@ -118,7 +118,8 @@ impl Learner {
             let physics = cfg.physics.enabled.then(|| {
                 Physics::new(
                     &cfg.physics,
-                    TaskFamily::from_task(&cfg.run.task),
+                    // `TrainConfig::validate` rejects a task that is not a Fetch id.
+                    TaskKind::from_task_id(&cfg.run.task).unwrap_or(TaskKind::Reach),
                     cfg.run.algo == Algo::Ppo,
                     (dims.obs_dim, dims.action_dim, dims.free_dofs),
                     &device,

@@ -13,7 +13,7 @@ use piper_learner::nets::params::flat_params;
 use piper_learner::nets::policy::PolicyNet;
 use piper_learner::nets::seeded_init;
 use piper_learner::physics::data::physics_batch;
-use piper_learner::physics::{Physics, PhysicsConfig, TaskFamily};
+use piper_learner::physics::{Physics, PhysicsConfig, TaskKind};
 use piper_protocol::policy::{PolicyKind, PolicySpec};
 use piper_protocol::transition::{DOF, MAX_ACTION, Transition};
 
@@ -219,7 +219,7 @@ fn physics_gradient_equals_finite_differences_and_the_closed_form() {
     let (policy, physics) = seeded_init(&d, 5, || {
         let policy = PolicyNet::new(&spec, 0.0, &ad);
         flat_params(&policy);
-        let physics = Physics::new(&cfg, TaskFamily::Reach, false, (OBS, ACT, DOF), &d);
+        let physics = Physics::new(&cfg, TaskKind::Reach, false, (OBS, ACT, DOF), &d);
         (policy, physics)
     });
     let ts = records(6);
@@ -394,7 +394,7 @@ fn physics_terms_read_the_rows_the_physics_batch_describes() {
     let init = || {
         seeded_init(&d, 9, || {
             let policy = PolicyNet::new(&spec, 0.0, &ad);
-            let mut physics = Physics::new(&cfg, TaskFamily::Reach, false, (OBS, ACT, DOF), &d);
+            let mut physics = Physics::new(&cfg, TaskKind::Reach, false, (OBS, ACT, DOF), &d);
             for t in records(8) {
                 physics.observe(&t);
             }

@@ -10,7 +10,7 @@ use piper_learner::algo::{ActorPenalty, Losses, scalar};
 use piper_learner::batch::{Row, TensorBatch};
 use piper_learner::nets::seeded_init;
 use piper_learner::physics::data::{ArmModel, physics_batch};
-use piper_learner::physics::{Physics, PhysicsConfig, TaskFamily};
+use piper_learner::physics::{Physics, PhysicsConfig, TaskKind};
 use piper_protocol::transition::{DOF, MAX_ACTION, Transition};
 
 const ACT: usize = 4;
@@ -133,7 +133,7 @@ fn arm() -> ArmModel {
 fn check(
     name: &str,
     cfg: &PhysicsConfig,
-    (family, obs_dim, free): (TaskFamily, usize, usize),
+    (family, obs_dim, free): (TaskKind, usize, usize),
     b: &TensorBatch,
     h: f32,
 ) -> f32 {
@@ -212,7 +212,7 @@ fn every_task_term_has_the_finite_difference_gradient() {
         t.desired_goal = [x[0] as f32 + 0.03, x[1] as f32 - 0.02, x[2] as f32 + 0.01];
     }
     let b = batch(&reach, 10, 7, Some(&mut model));
-    let reach_task = (TaskFamily::Reach, 10, 7);
+    let reach_task = (TaskKind::Reach, 10, 7);
     check("reach", &only("reach"), reach_task, &b, 0.25);
     check(
         "residual (Reach, 7 free dofs)",
@@ -223,16 +223,10 @@ fn every_task_term_has_the_finite_difference_gradient() {
     );
     let objects = records(9, 25);
     let b7 = batch(&objects, 25, 7, None);
-    check("push", &only("push"), (TaskFamily::Push, 25, 7), &b7, 1e-2);
-    check(
-        "slide",
-        &only("slide"),
-        (TaskFamily::Slide, 25, 7),
-        &b7,
-        1e-2,
-    );
+    check("push", &only("push"), (TaskKind::Push, 25, 7), &b7, 1e-2);
+    check("slide", &only("slide"), (TaskKind::Slide, 25, 7), &b7, 1e-2);
     let b9 = batch(&objects, 25, 9, None);
-    let pnp = (TaskFamily::PickAndPlace, 25, 9);
+    let pnp = (TaskKind::PickAndPlace, 25, 9);
     let g = check("grasp", &only("grasp"), pnp, &b9, 1e-2);
     assert!(g > 0.0, "the grasp hinge is active on the held rows");
     check(
@@ -255,7 +249,7 @@ fn lambda_zero_runs_the_penalty_and_adds_exactly_nothing() {
         ..only("push")
     };
     let physics = seeded_init(&d, 7, || {
-        Physics::new(&cfg, TaskFamily::Push, false, (25, ACT, 7), &d)
+        Physics::new(&cfg, TaskKind::Push, false, (25, ACT, 7), &d)
     });
     let a = Tensor::<2>::from_data(TensorData::new(vec![0.3f32; 9 * ACT], [9, ACT]), &ad)
         .require_grad();

@@ -4,6 +4,54 @@
 
 use std::ops::Range;
 
+/// The four Fetch tasks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum TaskKind {
+    /// `FetchReach`: move the gripper to a goal; no object.
+    Reach,
+    /// `FetchPush`: push a 5 cm cube to a goal on the table.
+    Push,
+    /// `FetchSlide`: hit a puck so that it slides to a far goal.
+    Slide,
+    /// `FetchPickAndPlace`: grasp the cube and bring it to a goal that may be
+    /// in the air.
+    PickAndPlace,
+}
+
+impl TaskKind {
+    /// All tasks, in spec order.
+    pub const ALL: [TaskKind; 4] = [
+        TaskKind::Reach,
+        TaskKind::Push,
+        TaskKind::Slide,
+        TaskKind::PickAndPlace,
+    ];
+
+    /// The name inside the id: `"Reach"`, `"Push"`, `"Slide"`,
+    /// `"PickAndPlace"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            TaskKind::Reach => "Reach",
+            TaskKind::Push => "Push",
+            TaskKind::Slide => "Slide",
+            TaskKind::PickAndPlace => "PickAndPlace",
+        }
+    }
+
+    /// Whether the task has an object (all but Reach).
+    pub fn has_object(self) -> bool {
+        self != TaskKind::Reach
+    }
+
+    /// The task of a Gymnasium id, `Fetch<Task>-v4` or `Fetch<Task>Dense-v4`
+    /// (exact, case-sensitive); `None` for anything else.
+    pub fn from_task_id(id: &str) -> Option<TaskKind> {
+        let rest = id.strip_prefix("Fetch")?.strip_suffix("-v4")?;
+        let name = rest.strip_suffix("Dense").unwrap_or(rest);
+        TaskKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
 /// Arm joints (shoulder pan … wrist roll), the first robot dofs.
 pub const ARM_DOFS: usize = 7;
 
@@ -68,4 +116,25 @@ pub fn object_velocity(obs: &[f32]) -> [f32; 3] {
     std::array::from_fn(|k| {
         (obs[object_obs::OBJECT_REL_VEL.start + k] + obs[object_obs::GRIP_VEL.start + k]) / dt
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn task_ids_name_their_task() {
+        assert_eq!(TaskKind::from_task_id("FetchPush-v4"), Some(TaskKind::Push));
+        assert_eq!(
+            TaskKind::from_task_id("FetchPickAndPlaceDense-v4"),
+            Some(TaskKind::PickAndPlace)
+        );
+        assert_eq!(
+            TaskKind::from_task_id("FetchReach-v4"),
+            Some(TaskKind::Reach)
+        );
+        for bad in ["fetchpush-v4", "FetchPush-v3", "FetchPusher-v4", "Push", ""] {
+            assert_eq!(TaskKind::from_task_id(bad), None, "{bad}");
+        }
+    }
 }

@@ -14,7 +14,7 @@ use piper_learner::algo::{ActorPenalty, Losses};
 use piper_learner::batch::{Row, TensorBatch};
 use piper_learner::nets::seeded_init;
 use piper_learner::physics::data::physics_batch;
-use piper_learner::physics::{Physics, PhysicsConfig, TaskFamily};
+use piper_learner::physics::{Physics, PhysicsConfig, TaskKind};
 use piper_protocol::transition::Transition;
 
 const TASK: &str = "FetchReach-v4";
@@ -115,7 +115,7 @@ fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
         ..PhysicsConfig::default()
     };
     let mut physics = seeded_init(&d, 3, || {
-        Physics::new(&cfg, TaskFamily::Reach, false, (OBS, ACT, 7), &d)
+        Physics::new(&cfg, TaskKind::Reach, false, (OBS, ACT, 7), &d)
     });
     for t in train {
         physics.observe(t);

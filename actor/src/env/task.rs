@@ -34,40 +34,7 @@ pub fn task_rng(seed: u64) -> TaskRng {
     TaskRng::seed_from_u64(seed)
 }
 
-/// The four Fetch tasks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum TaskKind {
-    /// `FetchReach`: move the gripper to a goal; no object.
-    Reach,
-    /// `FetchPush`: push a 5 cm cube to a goal on the table.
-    Push,
-    /// `FetchSlide`: hit a puck so that it slides to a far goal.
-    Slide,
-    /// `FetchPickAndPlace`: grasp the cube and bring it to a goal that may be
-    /// in the air.
-    PickAndPlace,
-}
-
-impl TaskKind {
-    /// All tasks, in spec order.
-    pub const ALL: [TaskKind; 4] = [
-        TaskKind::Reach,
-        TaskKind::Push,
-        TaskKind::Slide,
-        TaskKind::PickAndPlace,
-    ];
-
-    /// The name inside the id: `"Reach"`, `"Push"`, `"Slide"`,
-    /// `"PickAndPlace"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            TaskKind::Reach => "Reach",
-            TaskKind::Push => "Push",
-            TaskKind::Slide => "Slide",
-            TaskKind::PickAndPlace => "PickAndPlace",
-        }
-    }
-}
+pub use piper_protocol::fetch::TaskKind;
 
 /// Reward variant (`reward_type` of the gym env).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -112,38 +112,7 @@ impl Default for PhysicsConfig {
 }
 
 /// Which Fetch task (decides the default weights and the PINN's outputs).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TaskFamily {
-    /// Reach.
-    Reach,
-    /// Push.
-    Push,
-    /// Slide.
-    Slide,
-    /// PickAndPlace.
-    PickAndPlace,
-}
-
-impl TaskFamily {
-    /// From a Gymnasium id.
-    pub fn from_task(task: &str) -> TaskFamily {
-        let t = task.to_ascii_lowercase();
-        if t.contains("push") {
-            TaskFamily::Push
-        } else if t.contains("slide") {
-            TaskFamily::Slide
-        } else if t.contains("pick") {
-            TaskFamily::PickAndPlace
-        } else {
-            TaskFamily::Reach
-        }
-    }
-
-    /// Whether the task has an object.
-    pub fn has_object(self) -> bool {
-        self != TaskFamily::Reach
-    }
-}
+pub use piper_protocol::fetch::TaskKind;
 
 /// The resolved weights.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -168,23 +137,23 @@ pub struct Weights {
 
 impl Weights {
     /// Defaults of `cfg` for `family` (`on_policy`: PPO's λ).
-    pub fn resolve(cfg: &PhysicsConfig, family: TaskFamily, on_policy: bool) -> Weights {
-        let on = |w: Option<f32>, f: TaskFamily| w.unwrap_or(if family == f { 1.0 } else { 0.0 });
-        let energy = cfg.energy_weight.unwrap_or(
-            if matches!(family, TaskFamily::Push | TaskFamily::Slide) {
-                1.0
-            } else {
-                0.0
-            },
-        );
+    pub fn resolve(cfg: &PhysicsConfig, family: TaskKind, on_policy: bool) -> Weights {
+        let on = |w: Option<f32>, f: TaskKind| w.unwrap_or(if family == f { 1.0 } else { 0.0 });
+        let energy =
+            cfg.energy_weight
+                .unwrap_or(if matches!(family, TaskKind::Push | TaskKind::Slide) {
+                    1.0
+                } else {
+                    0.0
+                });
         Weights {
             lambda: cfg.lambda.unwrap_or(if on_policy { 0.01 } else { 0.005 }),
             beta: cfg.beta,
             energy,
-            reach: on(cfg.reach_weight, TaskFamily::Reach),
-            push: on(cfg.push_weight, TaskFamily::Push),
-            slide: on(cfg.slide_weight, TaskFamily::Slide),
-            grasp: on(cfg.grasp_weight, TaskFamily::PickAndPlace),
+            reach: on(cfg.reach_weight, TaskKind::Reach),
+            push: on(cfg.push_weight, TaskKind::Push),
+            slide: on(cfg.slide_weight, TaskKind::Slide),
+            grasp: on(cfg.grasp_weight, TaskKind::PickAndPlace),
             residual: cfg.residual_weight,
         }
     }
@@ -194,7 +163,7 @@ impl Weights {
 pub struct Physics {
     cfg: PhysicsConfig,
     weights: Weights,
-    family: TaskFamily,
+    family: TaskKind,
     obs_dim: usize,
     /// Robot dofs that move (the leading `n` of the record's [`DOF`]).
     n: usize,
@@ -224,7 +193,7 @@ impl Physics {
     /// and the telemetry cover those only; clamped to 1..=[`DOF`]).
     pub fn new(
         cfg: &PhysicsConfig,
-        family: TaskFamily,
+        family: TaskKind,
         on_policy: bool,
         dims: (usize, usize, usize),
         device: &Device,
