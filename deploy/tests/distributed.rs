@@ -584,23 +584,8 @@ fn a_run_name_is_reusable_after_its_processes_were_killed() {
 fn a_sigkilled_launcher_leaves_no_process_of_its_run() {
     let _s = serial();
     let dir = tmp("kill-launcher");
-    let (p, log) = train(
-        &dir,
-        &[
-            "--actors",
-            "2",
-            "--steps",
-            "200000",
-            "--eval-episodes",
-            "2",
-            "--eval-every",
-            "1000",
-        ],
-    );
+    let (p, log) = long_run_evaluating(&dir, "2", 3);
     let sup = p.pid();
-    until(Duration::from_secs(120), "the first evaluations", || {
-        std::fs::read_to_string(dir.join("metrics.csv")).is_ok_and(|m| m.lines().count() >= 3)
-    });
     let kids: Vec<u32> = children(sup, &[]);
     assert!(kids.len() >= 3, "learner and 2 actors: {kids:?}");
     kill9(sup);
@@ -645,23 +630,8 @@ fn is_zombie(pid: u32) -> bool {
 fn sigterm_to_the_launcher_ends_the_run_with_a_checkpoint_and_exit_0() {
     let _s = serial();
     let dir = tmp("term-launcher");
-    let (p, log) = train(
-        &dir,
-        &[
-            "--actors",
-            "1",
-            "--steps",
-            "200000",
-            "--eval-episodes",
-            "2",
-            "--eval-every",
-            "1000",
-        ],
-    );
+    let (p, log) = long_run_evaluating(&dir, "1", 4);
     let sup = p.pid();
-    until(Duration::from_secs(120), "the first evaluations", || {
-        std::fs::read_to_string(dir.join("metrics.csv")).is_ok_and(|m| m.lines().count() >= 4)
-    });
     let kids = children(sup, &[]);
     let s = Command::new("kill")
         .args(["-TERM", &sup.to_string()])
@@ -678,4 +648,26 @@ fn sigterm_to_the_launcher_ends_the_run_with_a_checkpoint_and_exit_0() {
     );
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_file(&log);
+}
+
+/// A long `piper train --actors N` run, once `metrics.csv` has `rows` lines
+/// (header included): the learner is training and evaluating.
+fn long_run_evaluating(dir: &Path, actors: &str, rows: usize) -> (Proc, PathBuf) {
+    let run = train(
+        dir,
+        &[
+            "--actors",
+            actors,
+            "--steps",
+            "200000",
+            "--eval-episodes",
+            "2",
+            "--eval-every",
+            "1000",
+        ],
+    );
+    until(Duration::from_secs(120), "the first evaluations", || {
+        std::fs::read_to_string(dir.join("metrics.csv")).is_ok_and(|m| m.lines().count() >= rows)
+    });
+    run
 }
