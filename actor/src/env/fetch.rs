@@ -163,8 +163,9 @@ pub struct FetchEnv {
     success: bool,
     /// τ̄ of the last step.
     applied: VecN,
-    /// The oracle at the substeps.
-    substep: Substep,
+    /// The oracle at the physics substeps (`data` stays at s_t for the
+    /// step's annotation and the next observation).
+    sub_data: Data,
     /// Range of each robot dof (±∞ when unlimited; locked fingers never
     /// reach theirs, they are not simulated).
     limits: [(f64, f64); N],
@@ -275,11 +276,7 @@ impl FetchEnv {
                     (f64::NEG_INFINITY, f64::INFINITY)
                 }
             }),
-            substep: Substep {
-                data: Data::new(model),
-                jacp: Matrix3xX::zeros(nv),
-                jacr: Matrix3xX::zeros(nv),
-            },
+            sub_data: Data::new(model),
             free_dofs: params.free_dofs(),
             data,
             scene,
@@ -432,7 +429,9 @@ impl FetchEnv {
             locked,
             scene,
             data,
-            substep,
+            sub_data,
+            jacp,
+            jacr,
             qpos,
             qvel,
             qfrc_contact,
@@ -443,11 +442,6 @@ impl FetchEnv {
             ..
         } = self;
         let model = &locked.model;
-        let Substep {
-            data: sub_data,
-            jacp,
-            jacr,
-        } = substep;
         let (mut q_k, mut qd_k) = (state.q, state.qd);
         for k in 0..n {
             // The oracle at the substep's state (s_t's is `data`).
@@ -508,7 +502,7 @@ impl FetchEnv {
             sums.coriolis_gravity += VecN::from_fn(|i, _| d_k.qfrc_bias[i]);
             sums.contact += VecN::from_fn(|i, _| qfrc_contact[i]);
             sums.inertia_change += (m_k - state.mass) * (qd_next - qd_k) / h;
-            let qd_prev = qd_k;
+            let qdd = (qd_next - qd_k) / h;
             q_k = VecN::from_column_slice(&qpos[..N]);
             // Joint-limit forces (rapier does not report them): on a dof at
             // a limit, the substep's imbalance M_k q̈_k + C q̇ + G + D q̇_{k+1}
@@ -516,7 +510,6 @@ impl FetchEnv {
             for (i, &(lo, hi)) in limits.iter().enumerate() {
                 let tol = 0.1 * (hi - lo).min(0.1);
                 if q_k[i] <= lo + tol || q_k[i] >= hi - tol {
-                    let qdd = (qd_next - qd_prev) / h;
                     sums.limit[i] += (m_k.row(i) * qdd)[0]
                         + d_k.qfrc_bias[i]
                         + cartesian.damping[i] * qd_next[i]
@@ -607,16 +600,15 @@ impl FetchEnv {
     fn robot_state(&mut self) -> Result<RobotState, EnvError> {
         let model = &self.locked.model;
         let d = &self.data;
-        let (jacp, jacr) = (&mut self.jacp, &mut self.jacr);
-        jacobian::site(model, d, self.layout.grip_site, jacp, jacr)?;
-        let mut jac = SMatrix::<f64, 6, N>::zeros();
-        for c in 0..N {
-            for r in 0..3 {
-                jac[(r, c)] = jacp[(r, c)];
-                jac[(r + 3, c)] = jacr[(r, c)];
-            }
-        }
-        let p = d.site_xpos[self.layout.grip_site];
+        let qd = VecN::from_column_slice(&self.qvel[..N]);
+        let grip = grip_pose(
+            model,
+            d,
+            (self.layout.grip_site, self.gripper_body),
+            (&mut self.jacp, &mut self.jacr),
+            &qd,
+        )?;
+        let p = grip.x;
         let (lin, ang) =
             jacobian::point_bias_acceleration(model, d, self.gripper_body, &p, &self.qvel)?;
         let mut jdot_qd = SVector::<f64, 6>::zeros();
@@ -624,12 +616,12 @@ impl FetchEnv {
         jdot_qd.fixed_rows_mut::<3>(3).copy_from(&ang);
         Ok(RobotState {
             q: VecN::from_column_slice(&self.qpos[..N]),
-            qd: VecN::from_column_slice(&self.qvel[..N]),
+            qd,
             mass: d.mass_matrix.fixed_view::<N, N>(0, 0).into_owned(),
             bias: VecN::from_fn(|i, _| d.qfrc_bias[i] - d.qfrc_passive[i]),
-            jac,
+            jac: grip.jac,
             jdot_qd,
-            grip_quat: d.xquat[self.gripper_body],
+            grip_quat: grip.rot,
             grip_pos: p,
         })
     }
@@ -650,17 +642,9 @@ impl FetchEnv {
     }
 }
 
-/// The oracle's workspace at the physics substeps (the environment's own
-/// stays at s_t for the step's annotation and the next observation).
-struct Substep {
-    data: Data,
-    jacp: Matrix3xX<f64>,
-    jacr: Matrix3xX<f64>,
-}
-
-/// Grip-site position, gripper orientation, J and `J q̇` from `d`
-/// (evaluated at the substep's state; `(site, body)` the grip site and the
-/// gripper body) and robot velocities `qd`.
+/// Grip-site position, gripper orientation, J and `J q̇` from `d` (the
+/// oracle at some state; `(site, body)` the grip site and the gripper body)
+/// and robot velocities `qd`; `jacp`, `jacr` are scratch.
 fn grip_pose(
     model: &Model,
     d: &Data,
