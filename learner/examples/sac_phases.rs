@@ -21,6 +21,7 @@ fn main() {
         actor_hidden: vec![64, 64],
         critic_hidden: vec![64, 64],
         obs_clip: 10.0,
+        clip_target: false,
     };
     let mut nets = Nets::new(&common, PolicyKind::SquashedGaussian, 2, 1, &d);
     let mut ent = Entropy::new(1.0, Some(-4.0), 1e-3, &ad);

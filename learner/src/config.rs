@@ -133,6 +133,9 @@ pub struct OffPolicyConfig {
     /// controller (plus Gaussian noise σ 0.1) instead of the policy:
     /// demonstrations in the replay (Nair et al. 2018); 0 = off (SB3).
     pub demo_share: f32,
+    /// Clip TD targets to `[−1/(1−γ), 0]`, the range of the sparse Fetch
+    /// return (Plappert et al. 2018); sparse tasks only, off by default (SB3).
+    pub clip_target: bool,
 }
 
 impl Default for OffPolicyConfig {
@@ -147,6 +150,7 @@ impl Default for OffPolicyConfig {
             her_k: 4,
             random_eps: 0.0,
             demo_share: 0.0,
+            clip_target: false,
         }
     }
 }
@@ -251,6 +255,12 @@ impl TrainConfig {
         if !(0.0..=1.0).contains(&self.off_policy.demo_share) {
             return bad("off_policy.demo_share", "must be in [0, 1]");
         }
+        if self.off_policy.clip_target && self.run.task.ends_with("Dense-v4") {
+            return bad(
+                "off_policy.clip_target",
+                "bounds a sparse −1/0 return; a Dense task's reward is not in [−1, 0]",
+            );
+        }
         if !(0.0..=1.0).contains(&self.off_policy.tau) {
             return bad("off_policy.tau", "must be in [0, 1]");
         }
@@ -309,5 +319,10 @@ mod tests {
         assert!(err.to_string().contains("net.gamma"), "{err}");
         let err = TrainConfig::from_toml("[tqc]\nn_critics = 0\n", "p").expect_err("critics");
         assert!(err.to_string().contains("tqc.n_critics"), "{err}");
+        let dense = "[run]\ntask = \"FetchReachDense-v4\"\n[off_policy]\nclip_target = true\n";
+        let err = TrainConfig::from_toml(dense, "p").expect_err("clip on dense");
+        assert!(err.to_string().contains("off_policy.clip_target"), "{err}");
+        let sparse = dense.replace("Dense", "");
+        TrainConfig::from_toml(&sparse, "p").expect("clip on a sparse task");
     }
 }

@@ -107,6 +107,7 @@ impl Learner {
             actor_hidden: cfg.net.actor_hidden.clone(),
             critic_hidden: cfg.net.critic_hidden.clone(),
             obs_clip: cfg.net.obs_clip,
+            clip_target: cfg.off_policy.clip_target,
         };
         let (algo, physics) = crate::nets::seeded_init(&device, cfg.run.seed, || {
             let algo = match cfg.run.algo {
@@ -116,8 +117,20 @@ impl Learner {
                 Algo::Ppo => Agent::Ppo(Box::new(Ppo::new(common, &cfg.ppo, &device))),
             };
             let physics = cfg.physics.enabled.then(|| {
+                // The default cadence from the cost model (explicit values kept).
+                let (pinn_every, penalty_every) = crate::physics::cost::cadence(
+                    cfg,
+                    dims.obs_dim,
+                    dims.action_dim,
+                    dims.free_dofs.clamp(1, piper_protocol::transition::DOF),
+                );
+                let physics_cfg = crate::physics::PhysicsConfig {
+                    pinn_every: Some(pinn_every),
+                    penalty_every: Some(penalty_every),
+                    ..cfg.physics.clone()
+                };
                 Physics::new(
-                    &cfg.physics,
+                    &physics_cfg,
                     // `TrainConfig::validate` rejects a task that is not a Fetch id.
                     TaskKind::from_task_id(&cfg.run.task).unwrap_or(TaskKind::Reach),
                     cfg.run.algo == Algo::Ppo,
@@ -272,19 +285,24 @@ impl Learner {
                         &self.device,
                     );
                     let mut pinn = Losses::default();
-                    let rows = self.replay.rows(&self.sample);
-                    let take = match self.cfg.physics.batch_rows {
-                        0 => rows.len(),
-                        k => k.min(rows.len()),
-                    };
-                    attach_physics(
-                        &mut self.physics,
-                        self.arm.as_mut(),
-                        rows.take(take),
-                        1,
-                        &mut batch,
-                        &mut pinn,
-                    );
+                    if let Some(ph) = &mut self.physics {
+                        let plan = ph.plan(algo.steps_actor_next());
+                        if plan.any() {
+                            let rows = self.replay.rows(&self.sample);
+                            let take = match self.cfg.physics.batch_rows {
+                                0 => rows.len(),
+                                k => k.min(rows.len()),
+                            };
+                            attach_physics(
+                                ph,
+                                self.arm.as_mut(),
+                                rows.take(take),
+                                usize::from(plan.pinn),
+                                &mut batch,
+                                &mut pinn,
+                            );
+                        }
+                    }
                     let penalty = self.physics.as_ref().map(|p| p as &dyn ActorPenalty);
                     let mut l = algo.update(&batch, &mut self.rng, penalty);
                     l.0.extend(pinn.0);
@@ -320,14 +338,17 @@ impl Learner {
                     let mut pinn = Losses::default();
                     // The PINN takes one step per minibatch of one epoch.
                     let pinn_steps = roll.len().div_ceil(self.cfg.ppo.batch_size.max(1));
-                    attach_physics(
-                        &mut self.physics,
-                        self.arm.as_mut(),
-                        roll.iter().map(Row::own),
-                        pinn_steps,
-                        &mut batch,
-                        &mut pinn,
-                    );
+                    if let Some(ph) = &mut self.physics {
+                        ph.plan_rollout(pinn_steps);
+                        attach_physics(
+                            ph,
+                            self.arm.as_mut(),
+                            roll.iter().map(Row::own),
+                            pinn_steps,
+                            &mut batch,
+                            &mut pinn,
+                        );
+                    }
                     let penalty = self.physics.as_ref().map(|p| p as &dyn ActorPenalty);
                     let mut losses = ppo.train(batch, &segments, &ends, &mut self.rng, penalty);
                     losses.0.extend(pinn.0);
@@ -516,16 +537,13 @@ impl Learner {
 /// steps on the batch's stored actions, their losses into `out`, and the
 /// physics tensors into `batch` for the actor penalty.
 fn attach_physics<'a>(
-    physics: &mut Option<Physics>,
+    ph: &mut Physics,
     arm: Option<&mut ArmModel>,
     rows: impl ExactSizeIterator<Item = Row<'a>> + Clone,
     pinn_steps: usize,
     batch: &mut TensorBatch,
     out: &mut Losses,
 ) {
-    let Some(ph) = physics else {
-        return;
-    };
     let [_, action_dim] = batch.action.dims();
     let p = physics_batch(
         rows,

@@ -243,3 +243,49 @@ fn bad_transitions_are_rejected_counted_and_never_stored() {
     // Nothing non-finite reached the normaliser.
     assert!(l.policy_weights().iter().all(|v| v.is_finite()));
 }
+
+/// DDPG+HER's action penalty `c · E[‖μ(s)‖²]/dim(A)` pulls TD3's actions
+/// toward 0: after the same updates on the same data, a large c leaves
+/// smaller actions than c = 0.
+#[test]
+fn td3_action_l2_shrinks_the_actions() {
+    let mean_square = |c: f32| -> f64 {
+        let mut cfg = TrainConfig::default();
+        cfg.run.algo = Algo::Td3;
+        cfg.run.seed = 11;
+        cfg.off_policy.learning_starts = 100;
+        cfg.off_policy.batch_size = 32;
+        cfg.net.actor_hidden = vec![16, 16];
+        cfg.net.critic_hidden = vec![16, 16];
+        cfg.td3.action_l2 = c;
+        let dims = EnvDims {
+            obs_dim: 10,
+            action_dim: 4,
+            max_episode_steps: 50,
+            free_dofs: 7,
+        };
+        let mut l = Learner::new(&cfg, dims, Box::new(sparse));
+        let data = episodes(8, 0);
+        for t in &data {
+            l.ingest(t).expect("valid");
+        }
+        l.train(u64::MAX).expect("trained");
+        let mut policy = piper_protocol::policy::Policy::new(l.policy_spec(), l.policy_weights())
+            .expect("policy");
+        let norm = l.input_norm();
+        let (mut x, mut xn, mut a) = (Vec::new(), vec![0.0; 13], [0.0f32; 4]);
+        let mut sum = 0.0;
+        for t in &data {
+            piper_protocol::policy::policy_input(&t.obs[..10], &t.desired_goal, &mut x);
+            piper_protocol::policy::normalize_into(&x, &norm.mean, &norm.scale, norm.clip, &mut xn);
+            policy.deterministic(&xn, &mut a).expect("act");
+            sum += a.iter().map(|v| f64::from(v * v)).sum::<f64>() / 4.0;
+        }
+        sum / data.len() as f64
+    };
+    let (free, penalised) = (mean_square(0.0), mean_square(10.0));
+    assert!(
+        penalised < 0.5 * free,
+        "E[a²]: c = 0 {free}, c = 10 {penalised}"
+    );
+}

@@ -313,6 +313,10 @@ fn learner(algo: Algo, physics: Option<f32>) -> Learner {
         cfg.physics.enabled = true;
         cfg.physics.lambda = Some(l);
         cfg.physics.pinn_hidden = vec![32];
+        // Every update runs the PINN step and the penalty (the default
+        // cadence would skip most of these few updates).
+        cfg.physics.pinn_every = Some(1);
+        cfg.physics.penalty_every = Some(1);
     }
     let dims = EnvDims {
         obs_dim: OBS,
@@ -449,4 +453,76 @@ fn physics_terms_read_the_rows_the_physics_batch_describes() {
         .penalty(&whole, policy.deterministic(whole.x.clone()), &mut out)
         .expect("penalty on");
     assert_ne!(scalar(all.inner()), values[0].0);
+}
+
+/// The cadence: with `penalty_every = k` the penalty joins actor steps
+/// 0, k, 2k, … (updates that do not step the actor are not counted) with
+/// weight k·λ, and the PINN steps on updates 0, m, 2m, … for `pinn_every = m`.
+#[test]
+fn the_penalty_joins_every_kth_actor_step_with_weight_k() {
+    let d = Device::flex();
+    let ad = d.clone().autodiff();
+    let spec = PolicySpec {
+        kind: PolicyKind::Deterministic,
+        input_dim: IN,
+        hidden: vec![],
+        action_dim: ACT,
+        obs_clip: 10.0,
+    };
+    let cfg = |k: u64| PhysicsConfig {
+        enabled: true,
+        lambda: Some(0.5),
+        pinn_hidden: vec![8],
+        pinn_every: Some(2),
+        penalty_every: Some(k),
+        ..PhysicsConfig::default()
+    };
+    let (policy, mut every1, mut every3) = seeded_init(&d, 5, || {
+        let policy = PolicyNet::new(&spec, 0.0, &ad);
+        flat_params(&policy);
+        let p1 = Physics::new(&cfg(1), TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+        let p3 = Physics::new(&cfg(3), TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+        (policy, p1, p3)
+    });
+    assert_eq!(every3.cadence(), (2, 3));
+    let ts = records(6);
+    let b = batch(&ts, &d);
+    let value = |p: &Physics| {
+        let mut out = Losses::default();
+        p.penalty(&b, policy.deterministic(b.x.clone()), &mut out)
+            .map(|l| f64::from(scalar(l.inner())))
+    };
+    // TD3-like: the actor steps on every second update.
+    let mut pattern = Vec::new();
+    for u in 0..12 {
+        let actor_step = u % 2 == 1;
+        let plan = every3.plan(actor_step);
+        pattern.push((plan.pinn, plan.penalty, value(&every3).is_some()));
+    }
+    let pinn: Vec<bool> = pattern.iter().map(|p| p.0).collect();
+    let penalty: Vec<bool> = pattern.iter().map(|p| p.1).collect();
+    assert_eq!(pinn, (0..12).map(|u| u % 2 == 0).collect::<Vec<_>>());
+    // actor steps at updates 1, 3, 5, …; the 0th and 3rd of them are penalised
+    let expected: Vec<bool> = (0..12).map(|u| u == 1 || u == 7).collect();
+    assert_eq!(penalty, expected);
+    assert!(
+        pattern.iter().all(|p| p.1 == p.2),
+        "penalty() follows the plan"
+    );
+    // On a due step the penalty is k times the every-step one.
+    assert!(every1.plan(true).penalty);
+    let mut every3 = Physics::new(&cfg(3), TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+    // Same PINN parameters: load the first one's.
+    let dir = std::env::temp_dir().join(format!("piper-cadence-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    every1.save(&dir).expect("save");
+    every3.load(&dir).expect("load");
+    // The loaded counters continue: the next actor step (the 1st) is not due.
+    assert!(!every3.plan(true).penalty);
+    assert!(!every3.plan(true).penalty);
+    assert!(every3.plan(true).penalty);
+    let (v1, v3) = (value(&every1).expect("due"), value(&every3).expect("due"));
+    assert!(v1 > 0.0 && (v3 / v1 - 3.0).abs() < 1e-5, "{v1} {v3}");
+    // (the loaded tensors may read their files lazily)
+    std::fs::remove_dir_all(&dir).ok();
 }

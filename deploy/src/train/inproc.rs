@@ -70,6 +70,15 @@ pub fn new_learner(cfg: &TrainConfig, env: &EnvConfig) -> Result<(Learner, EnvDi
     if cfg.physics.enabled {
         learner.set_arm_model(arm_model()?);
     }
+    if let Some(ph) = learner.physics() {
+        let (pinn_every, penalty_every) = ph.cadence();
+        tracing::info!(
+            pinn_every,
+            penalty_every,
+            batch_rows = cfg.physics.batch_rows,
+            "PIPER cadence (physics.pinn_every / penalty_every; default from the cost model)"
+        );
+    }
     Ok((learner, dims))
 }
 

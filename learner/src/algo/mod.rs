@@ -42,9 +42,30 @@ pub struct Common {
     pub critic_hidden: Vec<usize>,
     /// Normalised-input clip (part of the policy spec).
     pub obs_clip: f32,
+    /// Clip TD targets to `[−1/(1−γ), 0]`, the range of a sparse −1/0
+    /// return (`off_policy.clip_target`).
+    pub clip_target: bool,
 }
 
 impl Common {
+    /// The TD target `y = r + γ (1 − d) v'`, clipped to `[−1/(1−γ), 0]` when
+    /// `clip_target` is set (Plappert et al. 2018's DDPG+HER: a sparse −1/0
+    /// reward bounds every return, so a target outside that range is
+    /// bootstrapping error). `v'` is `[B, 1]` or `[B, N]` (quantiles).
+    pub fn td_target(
+        &self,
+        reward: Tensor<2>,
+        not_done: Tensor<2>,
+        v_next: Tensor<2>,
+    ) -> Tensor<2> {
+        let y = reward + (not_done * v_next).mul_scalar(self.gamma);
+        if self.clip_target {
+            y.clamp(-1.0 / (1.0 - self.gamma).max(1e-6), 0.0)
+        } else {
+            y
+        }
+    }
+
     /// The policy spec of `kind` with these widths.
     pub fn spec(&self, kind: PolicyKind) -> PolicySpec {
         PolicySpec {
@@ -96,6 +117,11 @@ pub trait OffPolicy {
         rng: &mut LearnerRng,
         penalty: Option<&dyn ActorPenalty>,
     ) -> Losses;
+    /// Whether the next [`OffPolicy::update`] steps the actor (TD3's
+    /// delayed policy updates skip some).
+    fn steps_actor_next(&self) -> bool {
+        true
+    }
     /// The online policy network.
     fn policy(&self) -> &PolicyNet;
     /// Writes networks, target networks and optimizer states into `dir`.
@@ -270,4 +296,53 @@ pub fn load_optim(dir: &Path, name: &str) -> Result<ModuleOptimizer, CheckpointE
 /// The scalar of a `[1]` (or any) tensor's first element.
 pub fn scalar<const D: usize>(t: Tensor<D>) -> f32 {
     t.into_data().iter::<f32>().next().unwrap_or(f32::NAN)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn common(clip_target: bool) -> Common {
+        Common {
+            gamma: 0.98,
+            tau: 0.005,
+            lr: 1e-3,
+            input_dim: 4,
+            action_dim: 2,
+            actor_hidden: vec![8],
+            critic_hidden: vec![8],
+            obs_clip: 10.0,
+            clip_target,
+        }
+    }
+
+    fn col(v: &[f32], d: &Device) -> Tensor<2> {
+        Tensor::<2>::from_data(TensorData::new(v.to_vec(), [v.len(), 1]), d)
+    }
+
+    #[test]
+    fn td_targets_clip_to_the_sparse_return_range() {
+        let d = Device::flex();
+        let r = col(&[-1.0, 0.0, -1.0, 0.0], &d);
+        let not_done = col(&[1.0, 1.0, 0.0, 1.0], &d);
+        // v' beyond −1/(1−γ) = −50, above 0, ignored (done), inside
+        let v = col(&[-80.0, 3.0, -80.0, -10.0], &d);
+        let y = |c: bool| -> Vec<f32> {
+            common(c)
+                .td_target(r.clone(), not_done.clone(), v.clone())
+                .into_data()
+                .iter::<f32>()
+                .collect()
+        };
+        let raw = y(false);
+        let clipped = y(true);
+        let want_raw = [-1.0 - 0.98 * 80.0, 0.98 * 3.0, -1.0, -0.98 * 10.0];
+        for (a, b) in raw.iter().zip(want_raw) {
+            assert!((a - b).abs() < 1e-4, "{raw:?}");
+        }
+        let want = [-50.0, 0.0, -1.0, -9.8];
+        for (a, b) in clipped.iter().zip(want) {
+            assert!((a - b).abs() < 1e-3, "{clipped:?}");
+        }
+    }
 }

@@ -103,8 +103,9 @@ impl OffPolicy for Sac {
             .sample_squashed(batch.next_x.clone(), normal(rng, b, a_dim, &device));
         let q_next = self.nets.target.min(batch.next_x.clone(), a_next);
         let soft_v = q_next - logp_next.mul_scalar(alpha);
-        let y =
-            batch.reward.clone() + (batch.not_done.clone() * soft_v).mul_scalar(self.common.gamma);
+        let y = self
+            .common
+            .td_target(batch.reward.clone(), batch.not_done.clone(), soft_v);
         // 3. critic: ½ Σ_k E[(Q_k − y)²]
         let critic_loss = self
             .nets

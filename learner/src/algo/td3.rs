@@ -3,11 +3,15 @@
 //! Per update, on a batch (s, a, r, s', d):
 //! 1. Target policy smoothing: `a' = clip(μ̄(s') + clip(ε, −c, c), −1, 1)`,
 //!    `ε ∼ N(0, σ̃²)`.
-//! 2. Clipped double-Q target: `y = r + γ (1 − d) min_k Q̄_k(s', a')`.
+//! 2. Clipped double-Q target: `y = r + γ (1 − d) min_k Q̄_k(s', a')`
+//!    (clipped to `[−1/(1−γ), 0]` with `off_policy.clip_target`).
 //! 3. Critic loss `L_Q = Σ_k E[(Q_k(s, a) − y)²]`, one Adam step.
 //! 4. Every `policy_delay` updates: actor loss `L_μ = −E[Q₁(s, μ(s))]
 //!    (+ λ L_phys(μ(s)))`, one Adam step, then Polyak on both targets:
 //!    `Q̄ ← τ Q + (1 − τ) Q̄`, `μ̄ ← τ μ + (1 − τ) μ̄`.
+//!    With `action_l2 = c > 0` the actor loss gains `c · E[‖μ(s)‖²]/dim(A)`,
+//!    DDPG+HER's action penalty (Plappert et al. 2018 use c = 1), which keeps
+//!    the deterministic policy off the saturated corners of `[−1, 1]ᵈ`.
 
 use super::{
     ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, load_module, save_module,
@@ -35,6 +39,8 @@ pub struct Td3Config {
     pub action_noise: f32,
     /// Critics in the ensemble.
     pub n_critics: usize,
+    /// c of the actor's action penalty `c · E[‖μ(s)‖²]/dim(A)`; 0 = off (SB3).
+    pub action_l2: f32,
 }
 
 impl Default for Td3Config {
@@ -45,6 +51,7 @@ impl Default for Td3Config {
             noise_clip: 0.5,
             action_noise: 0.1,
             n_critics: 2,
+            action_l2: 0.0,
         }
     }
 }
@@ -91,8 +98,9 @@ impl OffPolicy for Td3 {
             .clamp(-c, c);
         let a_next = (self.actor_target.deterministic(batch.next_x.clone()) + eps).clamp(-1.0, 1.0);
         let q_next = self.nets.target.min(batch.next_x.clone(), a_next);
-        let y =
-            batch.reward.clone() + (batch.not_done.clone() * q_next).mul_scalar(self.common.gamma);
+        let y = self
+            .common
+            .td_target(batch.reward.clone(), batch.not_done.clone(), q_next);
         // 3. critic: Σ_k E[(Q_k − y)²]
         let critic_loss = self
             .nets
@@ -112,13 +120,26 @@ impl OffPolicy for Td3 {
                 .critic
                 .valid()
                 .first(batch.x.clone(), a_pi.clone());
+            let mut rl_loss = q1.mean().neg();
+            if self.cfg.action_l2 > 0.0 {
+                rl_loss = rl_loss
+                    + a_pi
+                        .clone()
+                        .powi_scalar(2)
+                        .mean()
+                        .mul_scalar(self.cfg.action_l2);
+            }
             self.nets
-                .step_actor_with_penalty(q1.mean().neg(), batch, a_pi, penalty, &mut out, lr);
+                .step_actor_with_penalty(rl_loss, batch, a_pi, penalty, &mut out, lr);
             self.nets.update_target(self.common.tau);
             self.actor_target =
                 soft_update(self.actor_target.clone(), &self.nets.actor, self.common.tau);
         }
         out
+    }
+
+    fn steps_actor_next(&self) -> bool {
+        (self.updates + 1).is_multiple_of(self.cfg.policy_delay.max(1) as u64)
     }
 
     fn policy(&self) -> &PolicyNet {

@@ -143,7 +143,9 @@ impl OffPolicy for Tqc {
             self.nets.target.len(),
             self.cfg.top_quantiles_to_drop_per_net,
         ) - logp_next.mul_scalar(alpha);
-        let y = batch.reward.clone() + (batch.not_done.clone() * z).mul_scalar(self.common.gamma);
+        let y = self
+            .common
+            .td_target(batch.reward.clone(), batch.not_done.clone(), z);
         // 3. quantile Huber loss, averaged over the critics
         let current = self
             .nets

@@ -10,7 +10,12 @@
 //!    `λ(t) · [mean(‖r(s, a)‖²)/n + Σ_k w_k L_k(s, a)]`, with Φ evaluated on a
 //!    plain copy (its parameters get no gradient; θ's gradient flows only
 //!    through `a`, as `2 rᵀ S⁻¹(M ∂Φ/∂a − A) ∂π/∂θ`), `λ(t) = λ·min(1, t/T_warm)`,
-//!    and the task terms `L_k` of [`tasks`].
+//!    and the task terms `L_k` of [`tasks`]; off-policy on every
+//!    `penalty_every`-th actor step with weight `penalty_every · λ(t)`.
+//!
+//! The cadence (`pinn_every`, `penalty_every`) defaults to [`cost::cadence`]:
+//! the smallest intervals whose modelled cost is at most `cost_share` of the
+//! baseline update's.
 //!
 //! With physics on, the penalty code always runs; at λ = 0 it adds exactly
 //! 0 to the actor loss and its gradient (the PINN still trains: the
@@ -18,6 +23,7 @@
 //! bit. The ablations of the reproduction: residual only (every task weight
 //! 0), task terms only (`residual_weight = 0`), both (the default), λ = 0.
 
+pub mod cost;
 pub mod data;
 pub mod pinn;
 pub mod residual;
@@ -62,10 +68,21 @@ pub struct PhysicsConfig {
     pub pinn_hidden: Vec<usize>,
     /// PINN Adam step size.
     pub pinn_lr: f64,
-    /// A PINN step every this many learner updates.
-    pub pinn_every: u64,
+    /// Off-policy: a PINN step every this many learner updates; `None`:
+    /// [`cost::cadence`]'s, which keeps PIPER's share of the update time at
+    /// about `cost_share`.
+    pub pinn_every: Option<u64>,
+    /// Off-policy: the penalty joins every this many actor steps, weighted
+    /// `penalty_every · λ` so that its sum over those steps is λ per step
+    /// (to first order; Adam sees a sparser, larger gradient term); `None`:
+    /// [`cost::cadence`]'s.
+    pub penalty_every: Option<u64>,
+    /// The share of the baseline update's time that the default cadence
+    /// allows PIPER (PINN step, physics batch and penalty) to add.
+    pub cost_share: f32,
     /// Off-policy: the PINN step and the penalty use the first `batch_rows`
-    /// rows of each replay batch (0: all). Replay batches are independent
+    /// rows of each replay batch (0: all; default 256, the whole batch at
+    /// the FetchReach sizes). Replay batches are independent
     /// uniform draws, so these rows are a uniform subsample and both terms
     /// stay unbiased estimates of the same expectations. PPO's rollout is
     /// sorted by episode and always uses every row.
@@ -97,8 +114,10 @@ impl Default for PhysicsConfig {
             beta: 0.1,
             pinn_hidden: vec![384, 384],
             pinn_lr: 1e-3,
-            pinn_every: 1,
-            batch_rows: 0,
+            pinn_every: None,
+            penalty_every: None,
+            cost_share: 0.1,
+            batch_rows: 256,
             warmup_updates: 0,
             energy_weight: None,
             reach_weight: None,
@@ -175,9 +194,31 @@ pub struct Physics {
     targets: RunningNorm,
     inv_scale: Tensor<2>,
     scale: Tensor<2>,
-    /// Learner updates seen (warm-up).
+    /// Learner updates seen (warm-up, PINN cadence).
     updates: u64,
+    /// Actor steps seen (penalty cadence).
+    actor_steps: u64,
+    /// The resolved `(pinn_every, penalty_every)`.
+    cadence: (u64, u64),
+    /// The weight of this update's penalty relative to λ(t) (0: not due).
+    penalty_scale: f32,
     raw: Vec<f32>,
+}
+
+/// What PIPER does in one learner update.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Plan {
+    /// A PINN step.
+    pub pinn: bool,
+    /// The actor penalty.
+    pub penalty: bool,
+}
+
+impl Plan {
+    /// Whether the update needs the physics batch.
+    pub fn any(self) -> bool {
+        self.pinn || self.penalty
+    }
 }
 
 /// Counters the checkpoint keeps.
@@ -185,6 +226,8 @@ pub struct Physics {
 struct PhysicsState {
     targets: RunningNorm,
     updates: u64,
+    #[serde(default)]
+    actor_steps: u64,
 }
 
 impl Physics {
@@ -218,6 +261,12 @@ impl Physics {
             inv_scale: Tensor::<2>::from_data(TensorData::new(inv, [1, n]), device),
             scale: Tensor::<2>::from_data(TensorData::new(scale, [1, n]), device),
             updates: 0,
+            actor_steps: 0,
+            cadence: (
+                cfg.pinn_every.unwrap_or(1).max(1),
+                cfg.penalty_every.unwrap_or(1).max(1),
+            ),
+            penalty_scale: 1.0,
             raw: Vec::new(),
             cfg: cfg.clone(),
             family,
@@ -293,13 +342,39 @@ impl Physics {
         (qdd, acc)
     }
 
-    /// One PINN step on the batch's stored actions (if due); its losses
-    /// go into `out`. `p` describes the batch's first `p.rows()` rows.
-    pub fn train_pinn(&mut self, batch: &TensorBatch, p: &PhysicsBatch, out: &mut Losses) {
+    /// The resolved `(pinn_every, penalty_every)`.
+    pub fn cadence(&self) -> (u64, u64) {
+        self.cadence
+    }
+
+    /// Plans an off-policy learner update whose algorithm steps the actor
+    /// (`actor_step`) or not, advancing the cadence counters.
+    pub fn plan(&mut self, actor_step: bool) -> Plan {
+        let (pinn_every, penalty_every) = self.cadence;
+        let pinn = self.updates.is_multiple_of(pinn_every);
         self.updates += 1;
-        if !(self.updates - 1).is_multiple_of(self.cfg.pinn_every.max(1)) {
-            return;
+        let penalty = actor_step && self.actor_steps.is_multiple_of(penalty_every);
+        if actor_step {
+            self.actor_steps += 1;
         }
+        self.penalty_scale = if penalty { penalty_every as f32 } else { 0.0 };
+        Plan { pinn, penalty }
+    }
+
+    /// Plans an on-policy (PPO) rollout update of `pinn_steps` PINN steps:
+    /// the penalty joins every minibatch at weight λ(t).
+    pub fn plan_rollout(&mut self, pinn_steps: usize) -> Plan {
+        self.updates += pinn_steps as u64;
+        self.penalty_scale = 1.0;
+        Plan {
+            pinn: pinn_steps > 0,
+            penalty: true,
+        }
+    }
+
+    /// One PINN step on the batch's stored actions; its losses go into
+    /// `out`. `p` describes the batch's first `p.rows()` rows.
+    pub fn train_pinn(&mut self, batch: &TensorBatch, p: &PhysicsBatch, out: &mut Losses) {
         let device = batch.x.device();
         let (mu, sd) = target_scale(&self.targets, &device);
         let rows = p.rows();
@@ -348,6 +423,7 @@ impl Physics {
         let s = PhysicsState {
             targets: self.targets.clone(),
             updates: self.updates,
+            actor_steps: self.actor_steps,
         };
         let text = serde_json::to_string(&s).map_err(|e| CheckpointError::new(&path, e))?;
         std::fs::write(&path, text).map_err(|e| CheckpointError::new(&path, e))
@@ -364,6 +440,7 @@ impl Physics {
             serde_json::from_str(&text).map_err(|e| CheckpointError::new(&path, e))?;
         self.targets = s.targets;
         self.updates = s.updates;
+        self.actor_steps = s.actor_steps;
         Ok(())
     }
 }
@@ -376,7 +453,10 @@ impl ActorPenalty for Physics {
         out: &mut Losses,
     ) -> Option<Tensor<1>> {
         let p = batch.physics.as_ref()?;
-        let lambda = self.lambda_now();
+        if self.penalty_scale == 0.0 {
+            return None;
+        }
+        let lambda = self.lambda_now() * self.penalty_scale;
         // The terms are estimated on the rows the physics batch describes.
         let action = head(&action, p.rows());
         let (qdd, acc) = self.predict(&self.pinn_plain, batch, p, action.clone());
