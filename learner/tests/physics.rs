@@ -13,7 +13,7 @@ use piper_learner::nets::params::flat_params;
 use piper_learner::nets::policy::PolicyNet;
 use piper_learner::nets::seeded_init;
 use piper_learner::physics::data::physics_batch;
-use piper_learner::physics::{Physics, PhysicsConfig, TaskKind};
+use piper_learner::physics::{Physics, PhysicsConfig, ResidualUnits, TaskKind};
 use piper_protocol::policy::{PolicyKind, PolicySpec};
 use piper_protocol::transition::{DOF, MAX_ACTION, Transition};
 
@@ -105,6 +105,8 @@ struct Reference {
     scale: Vec<f64>,
     lambda: f64,
     ts: Vec<Transition>,
+    /// The per-sample divisor: n (scaled units) or 1 (torque units).
+    per_sample: f64,
 }
 
 impl Reference {
@@ -169,14 +171,14 @@ impl Reference {
             let (r, _) = self.residual(s, a);
             l += r.iter().map(|v| v * v).sum::<f64>();
         }
-        self.lambda * l / (self.ts.len() * DOF) as f64
+        self.lambda * l / (self.ts.len() as f64 * self.per_sample)
     }
 
     /// The closed form: ∂L/∂θ = λ/(B n) Σ_s 2 rᵀ (S⁻¹(M ∂Φ/∂a − A)) ∂a/∂θ.
     fn closed_form(&self, theta: &[f64]) -> Vec<f64> {
         let acts = self.actions(theta);
         let mut g = vec![0.0; theta.len()];
-        let k = self.lambda / (self.ts.len() * DOF) as f64;
+        let k = self.lambda / (self.ts.len() as f64 * self.per_sample);
         for (s, a) in acts.iter().enumerate() {
             let (r, dr) = self.residual(s, a);
             let t = &self.ts[s];
@@ -256,7 +258,8 @@ fn physics_gradient_equals_finite_differences_and_the_closed_form() {
         pb,
         scale: cfg.torque_scale.iter().map(|&v| f64::from(v)).collect(),
         lambda: 0.5,
-        ts,
+        ts: ts.clone(),
+        per_sample: DOF as f64,
     };
     let l_ref = reference.loss(&theta);
     assert!(
@@ -288,6 +291,33 @@ fn physics_gradient_equals_finite_differences_and_the_closed_form() {
         theta.len()
     );
     assert!(worst_fd < 1e-3 && worst_closed < 1e-3);
+
+    // `residual_units = "torque"`: mean_b ‖r‖² in N·m, summed over joints.
+    let torque_cfg = PhysicsConfig {
+        residual_units: ResidualUnits::Torque,
+        ..cfg.clone()
+    };
+    let torque = Physics::new(&torque_cfg, TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+    let a = policy.deterministic(b.x.clone());
+    let v_torque = f64::from(scalar(
+        torque
+            .penalty(&b, a, &mut Losses::default())
+            .expect("penalty on")
+            .inner(),
+    ));
+    let (tw, tb) = linear(&flat_params(torque.pinn()), &mut 0, PINN_IN, DOF);
+    let in_torque = Reference {
+        pw: tw,
+        pb: tb,
+        scale: vec![1.0; DOF],
+        per_sample: 1.0,
+        ..reference
+    };
+    let l_torque = in_torque.loss(&theta);
+    assert!(
+        (v_torque - l_torque).abs() <= 1e-4 * l_torque.abs() && l_torque > 100.0 * l_ref,
+        "torque units {v_torque} vs {l_torque} (scaled {l_ref})"
+    );
 }
 
 fn sparse(a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]) {

@@ -7,7 +7,8 @@
 //!    z the standardised prediction ([`pinn`]), r the scaled residual
 //!    ([`residual`]), e the energy residual (Push/Slide).
 //! 2. **Penalty** on the policy's differentiable action `a = π(s)`:
-//!    `λ(t) · [mean(‖r(s, a)‖²)/n + Σ_k w_k L_k(s, a)]`, with Φ evaluated on a
+//!    `λ(t) · [mean(‖r(s, a)‖²)/n + Σ_k w_k L_k(s, a)]` (`residual_units =
+//!    "torque"`: `mean(‖S r‖²)`, N·m), with Φ evaluated on a
 //!    plain copy (its parameters get no gradient; θ's gradient flows only
 //!    through `a`, as `2 rᵀ S⁻¹(M ∂Φ/∂a − A) ∂π/∂θ`), `λ(t) = λ·min(1, t/T_warm)`,
 //!    and the task terms `L_k` of [`tasks`]; off-policy on every
@@ -104,6 +105,23 @@ pub struct PhysicsConfig {
     pub residual_weight: f32,
     /// Per-joint torque scale S of the residual.
     pub torque_scale: Vec<f32>,
+    /// Units of the penalty's residual term.
+    pub residual_units: ResidualUnits,
+}
+
+/// The units the penalty measures the residual in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ResidualUnits {
+    /// `mean_b ‖S⁻¹ r‖² / n`: each joint's residual as a share of its
+    /// effort limit, averaged over the n free joints (dimensionless; the
+    /// default).
+    #[default]
+    Scaled,
+    /// `mean_b ‖r‖²` in N²·m² (N² for the finger slides), summed over the
+    /// joints: the paper's form. With the Fetch effort limits (33.8 … 100)
+    /// the same λ weighs the residual about 10³–10⁴ × more than `scaled`.
+    Torque,
 }
 
 impl Default for PhysicsConfig {
@@ -126,6 +144,7 @@ impl Default for PhysicsConfig {
             grasp_weight: None,
             residual_weight: 1.0,
             torque_scale: FETCH_TORQUE_SCALE.to_vec(),
+            residual_units: ResidualUnits::Scaled,
         }
     }
 }
@@ -466,7 +485,10 @@ impl ActorPenalty for Physics {
         for (j, v) in per_joint.into_data().iter::<f32>().enumerate() {
             out.push(JOINT_NAMES[j.min(DOF - 1)], v);
         }
-        let l_phys = r.square().sum_dim(1).mean().div_scalar(self.n as f64);
+        let l_phys = match self.cfg.residual_units {
+            ResidualUnits::Scaled => r.square().sum_dim(1).mean().div_scalar(self.n as f64),
+            ResidualUnits::Torque => (r * self.scale.clone()).square().sum_dim(1).mean(),
+        };
         let lp = scalar(l_phys.clone().inner());
         out.push("r_norm", lp.sqrt());
         out.push("l_phys", lp);
