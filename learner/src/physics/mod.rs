@@ -475,7 +475,7 @@ impl ActorPenalty for Physics {
         if self.penalty_scale == 0.0 {
             return None;
         }
-        let lambda = self.lambda_now() * self.penalty_scale;
+        let lambda = self.lambda_now();
         // The terms are estimated on the rows the physics batch describes.
         let action = head(&action, p.rows());
         let (qdd, acc) = self.predict(&self.pinn_plain, batch, p, action.clone());
@@ -519,10 +519,11 @@ impl ActorPenalty for Physics {
                 total = total + t.mul_scalar(w.grasp);
             }
         }
+        // Telemetry per actor step (λ·L); the loss carries the cadence's k.
         let weighted = total.mul_scalar(lambda);
         out.push("lambda", lambda);
         out.push("lambda_l_phys", scalar(weighted.clone().inner()));
-        Some(weighted)
+        Some(weighted.mul_scalar(self.penalty_scale))
     }
 }
 
