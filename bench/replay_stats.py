@@ -4,7 +4,8 @@ moved, and how close the gripper came to it, in five chunks from the oldest
 stored episode to the newest.
 
 Usage: python3 bench/replay_stats.py RUN_DIR/checkpoint/replay.bin
-Record layout: protocol/src/transition.rs, module `bytes` (layout 2: 1 252 bytes a record).
+Record layout: protocol/src/transition.rs, module `bytes` (layout 2: 1 252 bytes a record,
+layout 3: 1 360; the fields read here sit at the same offsets in both).
 """
 import struct, sys, numpy as np
 b=open(sys.argv[1],'rb').read()
@@ -12,7 +13,8 @@ assert b[:8]==b'PIPERRB1'
 m,neps,head,stored,filled=struct.unpack('<5Q',b[8:48])
 off=48
 lengths=struct.unpack('<%dQ'%neps,b[off:off+8*neps]); off+=8*neps
-REC=1252; MAX_OBS=25
+MAX_OBS=25
+REC={2: 1252, 3: 1360}[struct.unpack('<I', b[off:off+4])[0]] if filled else 0
 # 6 u32, episode u64, step u32, free_dofs u32, 4 flag bytes, reward f32
 hdr=4*6+8+4+4+4+4
 moved=[];grip_obj=[]

@@ -60,6 +60,11 @@ pub fn record(
     copy(&mut t.tau_rest, ann.tau_rest.as_slice());
     t.free_dofs = ann.free_dofs.min(DOF) as u32;
     copy(&mut t.qdd_obs, ann.qdd_obs.as_slice());
+    for r in 0..3 {
+        for c in 0..DOF.min(N) {
+            t.grip_jac[r * DOF + c] = ann.grip_jac[(r, c)] as f32;
+        }
+    }
     for r in 0..DOF.min(N) {
         for c in 0..DOF.min(N) {
             t.mass[r * DOF + c] = ann.mass[(r, c)] as f32;

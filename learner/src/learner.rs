@@ -19,7 +19,7 @@ use crate::config::{Algo, TrainConfig};
 use crate::nets::params::flat_params;
 use crate::noise::LearnerRng;
 use crate::normalize::RunningNorm;
-use crate::physics::data::{ArmModel, physics_batch};
+use crate::physics::data::physics_batch;
 use crate::physics::{Physics, TaskKind};
 use crate::replay::{Batch, Replay, ReplayConfig, RewardFn};
 use burn::prelude::*;
@@ -78,7 +78,6 @@ pub struct Learner {
     rng: LearnerRng,
     counters: Counters,
     physics: Option<Physics>,
-    arm: Option<ArmModel>,
     sample: Batch,
     raw: Vec<f32>,
     device: Device,
@@ -164,7 +163,6 @@ impl Learner {
             rng: LearnerRng::seed_from_u64(cfg.run.seed ^ 0x5eed_1ea2_0000_0001),
             counters: Counters::default(),
             physics,
-            arm: None,
             sample: Batch::default(),
             raw: Vec::with_capacity(input_dim),
             cfg: cfg.clone(),
@@ -172,12 +170,6 @@ impl Learner {
             algo,
             device,
         }
-    }
-
-    /// Gives the physics module the arm model (`assets/fetch/arm.xml`) it
-    /// evaluates the gripper Jacobian with (the reach constraint needs it).
-    pub fn set_arm_model(&mut self, arm: ArmModel) {
-        self.arm = Some(arm);
     }
 
     /// PIPER's physics module, when enabled.
@@ -295,7 +287,6 @@ impl Learner {
                             };
                             attach_physics(
                                 ph,
-                                self.arm.as_mut(),
                                 rows.take(take),
                                 usize::from(plan.pinn),
                                 &mut batch,
@@ -342,7 +333,6 @@ impl Learner {
                         ph.plan_rollout(pinn_steps);
                         attach_physics(
                             ph,
-                            self.arm.as_mut(),
                             roll.iter().map(Row::own),
                             pinn_steps,
                             &mut batch,
@@ -538,7 +528,6 @@ impl Learner {
 /// physics tensors into `batch` for the actor penalty.
 fn attach_physics<'a>(
     ph: &mut Physics,
-    arm: Option<&mut ArmModel>,
     rows: impl ExactSizeIterator<Item = Row<'a>> + Clone,
     pinn_steps: usize,
     batch: &mut TensorBatch,
@@ -550,7 +539,7 @@ fn attach_physics<'a>(
         action_dim,
         ph.free_dofs(),
         ph.has_object(),
-        arm,
+        ph.weights().reach != 0.0,
         &batch.x.device(),
     );
     for _ in 0..pinn_steps {

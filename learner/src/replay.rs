@@ -507,7 +507,7 @@ mod tests {
             }
         }
         assert_eq!(r.len(), 100, "two episode slots");
-        assert_eq!(r.capacity_bytes(), 100 * 1256);
+        assert_eq!(r.capacity_bytes(), 100 * 1360);
         let mut b = Batch::default();
         r.sample(500, &mut rand_pcg::Pcg64::seed_from_u64(1), &mut b);
         assert!(

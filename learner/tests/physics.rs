@@ -76,7 +76,7 @@ fn batch(ts: &[Transition], d: &Device) -> TensorBatch {
             ACT,
             DOF,
             false,
-            None,
+            false,
             d,
         )),
     }
@@ -443,7 +443,7 @@ fn physics_terms_read_the_rows_the_physics_batch_describes() {
         ACT,
         DOF,
         false,
-        None,
+        false,
         &d,
     ));
     let small = batch(&ts[..k], &d);

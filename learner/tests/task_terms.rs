@@ -9,7 +9,7 @@ use burn::prelude::*;
 use piper_learner::algo::{ActorPenalty, Losses, scalar};
 use piper_learner::batch::{Row, TensorBatch};
 use piper_learner::nets::seeded_init;
-use piper_learner::physics::data::{ArmModel, physics_batch};
+use piper_learner::physics::data::physics_batch;
 use piper_learner::physics::{Physics, PhysicsConfig, TaskKind};
 use piper_protocol::transition::{DOF, MAX_ACTION, Transition};
 
@@ -82,12 +82,7 @@ fn records(n: usize, obs_dim: usize) -> Vec<Transition> {
         .collect()
 }
 
-fn batch(
-    ts: &[Transition],
-    obs_dim: usize,
-    free: usize,
-    arm: Option<&mut ArmModel>,
-) -> TensorBatch {
+fn batch(ts: &[Transition], obs_dim: usize, free: usize, grip: bool) -> TensorBatch {
     let d = Device::flex();
     let mut x = Vec::new();
     for t in ts {
@@ -108,18 +103,27 @@ fn batch(
             ACT,
             free,
             obs_dim > 10,
-            arm,
+            grip,
             &d,
         )),
     }
 }
 
-fn arm() -> ArmModel {
+/// The Fetch arm (`assets/fetch/arm.xml`), its workspace and grip site:
+/// what fills the records' gripper position and Jacobian here (the actor
+/// writes them from its own oracle).
+struct Arm {
+    model: piper_oracle::Model,
+    data: piper_oracle::Data,
+    grip_site: usize,
+}
+
+fn arm() -> Arm {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/fetch/arm.xml");
     let model = piper_oracle::load(path).expect("arm.xml");
     let grip_site = model.site("robot0:grip").expect("grip site");
     let data = piper_oracle::Data::new(&model);
-    ArmModel {
+    Arm {
         model,
         data,
         grip_site,
@@ -205,13 +209,26 @@ fn every_task_term_has_the_finite_difference_gradient() {
     let mut reach = records(6, 10);
     let mut model = arm();
     // Goals 3 cm from each record's gripper (the term is O(1), not 10²).
+    let nv = model.model.nv;
+    let (mut jp, mut jr) = (
+        nalgebra::Matrix3xX::zeros(nv),
+        nalgebra::Matrix3xX::zeros(nv),
+    );
     for t in &mut reach {
         let q: Vec<f64> = t.q.iter().map(|&v| f64::from(v)).collect();
         piper_oracle::kinematics::forward(&model.model, &mut model.data, &q).expect("fk");
+        piper_oracle::jacobian::site(&model.model, &model.data, model.grip_site, &mut jp, &mut jr)
+            .expect("jacobian");
         let x = model.data.site_xpos[model.grip_site];
+        for r in 0..3 {
+            t.obs[r] = x[r] as f32;
+            for c in 0..7 {
+                t.grip_jac[r * DOF + c] = jp[(r, c)] as f32;
+            }
+        }
         t.desired_goal = [x[0] as f32 + 0.03, x[1] as f32 - 0.02, x[2] as f32 + 0.01];
     }
-    let b = batch(&reach, 10, 7, Some(&mut model));
+    let b = batch(&reach, 10, 7, true);
     let reach_task = (TaskKind::Reach, 10, 7);
     check("reach", &only("reach"), reach_task, &b, 0.25);
     check(
@@ -222,10 +239,10 @@ fn every_task_term_has_the_finite_difference_gradient() {
         0.25,
     );
     let objects = records(9, 25);
-    let b7 = batch(&objects, 25, 7, None);
+    let b7 = batch(&objects, 25, 7, false);
     check("push", &only("push"), (TaskKind::Push, 25, 7), &b7, 1e-2);
     check("slide", &only("slide"), (TaskKind::Slide, 25, 7), &b7, 1e-2);
-    let b9 = batch(&objects, 25, 9, None);
+    let b9 = batch(&objects, 25, 9, false);
     let pnp = (TaskKind::PickAndPlace, 25, 9);
     let g = check("grasp", &only("grasp"), pnp, &b9, 1e-2);
     assert!(g > 0.0, "the grasp hinge is active on the held rows");
@@ -241,7 +258,7 @@ fn every_task_term_has_the_finite_difference_gradient() {
 #[test]
 fn lambda_zero_runs_the_penalty_and_adds_exactly_nothing() {
     let ts = records(9, 25);
-    let b = batch(&ts, 25, 7, None);
+    let b = batch(&ts, 25, 7, false);
     let d = Device::flex();
     let ad = d.clone().autodiff();
     let cfg = PhysicsConfig {

@@ -7,7 +7,7 @@
 //! [`Transition::validate`] checks them and every value at the boundary.
 
 /// Layout version: bump whenever a field changes.
-pub const LAYOUT_VERSION: u32 = 2;
+pub const LAYOUT_VERSION: u32 = 3;
 /// Largest observation.
 pub const MAX_OBS: usize = 25;
 /// Goal size.
@@ -97,6 +97,10 @@ pub struct Transition {
     /// τ̄ − (A a + c): the applied mean torque τ̄ beyond the affine part (the
     /// controller's feedback; 0 in torque mode).
     pub tau_rest: [f32; DOF],
+    /// J_p(q_t), the gripper site's translational Jacobian in the world
+    /// frame, row-major 3 × DOF (locked dofs' columns 0): what the learner's
+    /// reach term predicts the next gripper position with.
+    pub grip_jac: [f32; GOAL * DOF],
     /// (q̇_{t+1} − q̇_t)/Δt.
     pub qdd_obs: [f32; DOF],
     /// Contact quantities.
@@ -168,6 +172,7 @@ impl Transition {
             a: [0.0; DOF * MAX_ACTION],
             c: [0.0; DOF],
             tau_rest: [0.0; DOF],
+            grip_jac: [0.0; GOAL * DOF],
             qdd_obs: [0.0; DOF],
             contact: Contact::default(),
         }
@@ -219,7 +224,7 @@ impl Transition {
             c.object_mass,
             c.friction,
         ];
-        let fields: [(&'static str, &[f32]); 17] = [
+        let fields: [(&'static str, &[f32]); 18] = [
             ("reward", std::slice::from_ref(&self.reward)),
             ("obs", &self.obs[..obs_dim]),
             ("next_obs", &self.next_obs[..obs_dim]),
@@ -235,6 +240,7 @@ impl Transition {
             ("a", &self.a),
             ("c", &self.c),
             ("tau_rest", &self.tau_rest),
+            ("grip_jac", &self.grip_jac),
             ("qdd_obs", &self.qdd_obs),
             ("contact", &contact),
         ];
@@ -258,7 +264,7 @@ pub mod bytes {
     use super::{Contact, DOF, Transition};
 
     /// Encoded size of one record.
-    pub const BYTES: usize = 6 * 4 + 8 + 4 + 4 + 4 + 4 + 4 * (292 + DOF);
+    pub const BYTES: usize = 6 * 4 + 8 + 4 + 4 + 4 + 4 + 4 * (292 + DOF + 3 * DOF);
 
     struct W<'a>(&'a mut Vec<u8>);
     impl W<'_> {
@@ -324,6 +330,7 @@ pub mod bytes {
             &t.a,
             &t.c,
             &t.tau_rest,
+            &t.grip_jac,
             &t.qdd_obs,
         ] {
             w.f32s(a);
@@ -370,6 +377,7 @@ pub mod bytes {
         r.f32s(&mut t.a);
         r.f32s(&mut t.c);
         r.f32s(&mut t.tau_rest);
+        r.f32s(&mut t.grip_jac);
         r.f32s(&mut t.qdd_obs);
         let mut c = [0.0f32; 8];
         r.f32s(&mut c);
@@ -401,6 +409,7 @@ pub mod bytes {
             t.qdd_obs[8] = -7.0;
             t.free_dofs = 7;
             t.tau_rest[4] = 2.5;
+            t.grip_jac[26] = -0.75;
             t.contact.friction = 0.5;
             t.contact.robot_object_impulse[2] = 1e-3;
             let mut b = Vec::new();
@@ -418,8 +427,8 @@ mod tests {
 
     #[test]
     fn size_is_fixed_and_documented() {
-        // 1 256 bytes: one replay slot and one shared-memory sample (1e6 = 1.26 GB).
-        assert_eq!(std::mem::size_of::<Transition>(), 1256);
+        // 1 360 bytes: one replay slot and one shared-memory sample (1e6 = 1.36 GB).
+        assert_eq!(std::mem::size_of::<Transition>(), 1360);
         assert_eq!(std::mem::align_of::<Transition>(), 8);
     }
 

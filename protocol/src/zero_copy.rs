@@ -12,11 +12,11 @@ use crate::weights::{WEIGHTS_LAYOUT_VERSION, WeightsHeader};
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 // The names below carry the layout versions: a bump must update them.
-const _: () = assert!(LAYOUT_VERSION == 2);
+const _: () = assert!(LAYOUT_VERSION == 3);
 const _: () = assert!(WEIGHTS_LAYOUT_VERSION == 1);
 const _: () = assert!(STATS_LAYOUT_VERSION == 2);
 const _: () = assert!(CONTROL_LAYOUT_VERSION == 1);
-const _: () = assert!(core::mem::size_of::<Transition>() == 1256);
+const _: () = assert!(core::mem::size_of::<Transition>() == 1360);
 const _: () = assert!(core::mem::size_of::<WeightsHeader>() == 64);
 const _: () = assert!(core::mem::size_of::<ActorStats>() == 96);
 const _: () = assert!(core::mem::size_of::<LearnerStats>() == 80);
@@ -27,13 +27,13 @@ const _: () = assert!(core::mem::size_of::<Control>() == 40);
 // handles or enums, so every byte pattern is a valid value in any process.
 unsafe impl ZeroCopySend for Contact {
     unsafe fn type_name() -> &'static str {
-        "piper::Contact@2"
+        "piper::Contact@3"
     }
 }
 // SAFETY: see above.
 unsafe impl ZeroCopySend for Transition {
     unsafe fn type_name() -> &'static str {
-        "piper::Transition@2"
+        "piper::Transition@3"
     }
 }
 // SAFETY: see above.
@@ -72,7 +72,7 @@ mod tests {
 
     #[test]
     fn type_names_are_pinned() {
-        assert_eq!(name::<Transition>(), "piper::Transition@2");
+        assert_eq!(name::<Transition>(), "piper::Transition@3");
         assert_eq!(name::<WeightsHeader>(), "piper::WeightsHeader@1");
         assert_eq!(name::<Control>(), "piper::Control@1");
         assert_eq!(name::<ActorStats>(), "piper::ActorStats@2");

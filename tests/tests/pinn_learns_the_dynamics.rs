@@ -77,7 +77,7 @@ fn batch(ts: &[&Transition], stats: &[(f32, f32)]) -> TensorBatch {
             ACT,
             7,
             false,
-            None,
+            false,
             &d,
         )),
     }

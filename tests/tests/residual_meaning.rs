@@ -2,8 +2,8 @@
 //! torque-mode Fetch environment: with Φ replaced by the true forward
 //! dynamics q̈ = M⁻¹(A a + c − b), the residual r(s, a) vanishes for any
 //! action a (to f32 precision), while the observed acceleration of the
-//! simulator leaves the documented closure error; and FK/J of the learner's
-//! arm model (assets/fetch/arm.xml) match the environment's gripper.
+//! simulator leaves the documented closure error; and the record's gripper
+//! Jacobian matches an independent arm model (assets/fetch/arm.xml).
 
 use burn::prelude::*;
 use nalgebra::{DMatrix, DVector};
@@ -47,7 +47,7 @@ fn true_forward_dynamics_zero_the_residual_for_any_action() {
     let a_dim = DOF;
     // The residual covers the free dofs only (Push locks the fingers).
     let n = ts[0].free_dofs as usize;
-    let p = physics_batch(ts.iter().map(Row::own), a_dim, n, true, None, &d);
+    let p = physics_batch(ts.iter().map(Row::own), a_dim, n, true, false, &d);
     let inv: Vec<f32> = FETCH_TORQUE_SCALE[..n].iter().map(|s| 1.0 / s).collect();
     let inv = Tensor::<2>::from_data(TensorData::new(inv, [1, n]), &d);
     let b = ts.len();
@@ -97,26 +97,44 @@ fn true_forward_dynamics_zero_the_residual_for_any_action() {
     println!("torque-scaled residual RMS with q̈_obs: {rms:.4} (true dynamics: < 1e-3)");
 }
 
+/// The record's gripper Jacobian (what the learner's reach term uses) is
+/// the gripper's: it equals the Jacobian of an independent model file of the
+/// arm (`assets/fetch/arm.xml`, base fixed at the Push reset pose) at the
+/// record's q, and that model's FK puts the grip site where the observation
+/// does.
 #[test]
-fn the_learner_arm_model_reproduces_the_environment_gripper() {
+fn the_record_carries_the_gripper_jacobian() {
     let path = piper_actor::env::fetch::assets_dir()
         .join("fetch")
         .join("arm.xml");
     let model = piper_oracle::load(&path).expect("arm.xml");
     let site = model.site("robot0:grip").expect("grip site");
     let mut data = piper_oracle::Data::new(&model);
+    let (mut jp, mut jr) = (
+        nalgebra::Matrix3xX::zeros(model.nv),
+        nalgebra::Matrix3xX::zeros(model.nv),
+    );
+    let mut worst = 0.0f64;
     for task in ["FetchReach-v4", "FetchPush-v4"] {
         for t in transitions(task, ControlMode::Cartesian, 30) {
             let q: Vec<f64> = t.q.iter().map(|&v| f64::from(v)).collect();
             piper_oracle::kinematics::forward(&model, &mut data, &q).expect("fk");
+            piper_oracle::jacobian::site(&model, &data, site, &mut jp, &mut jr).expect("jacobian");
             let x = data.site_xpos[site];
-            for k in 0..3 {
-                // arm.xml fixes the base at the Push reset pose; Reach's
-                // locked torso sits 0.1 mm from it (negligible beside the
-                // 50 mm success radius the reach term works with).
-                let err = (x[k] - f64::from(t.obs[k])).abs();
-                assert!(err < 2e-4, "{task}: grip_pos[{k}] off by {err}");
+            for r in 0..3 {
+                // Reach's locked torso sits 0.1 mm from the Push reset pose.
+                let err = (x[r] - f64::from(t.obs[r])).abs();
+                assert!(err < 2e-4, "{task}: grip_pos[{r}] off by {err}");
+                for c in 0..7 {
+                    let e = (jp[(r, c)] - f64::from(t.grip_jac[r * DOF + c])).abs();
+                    worst = worst.max(e);
+                }
+                for c in 7..DOF {
+                    assert_eq!(t.grip_jac[r * DOF + c], 0.0, "{task}: locked finger column");
+                }
             }
         }
     }
+    println!("record grip Jacobian vs arm.xml: max abs difference {worst:.2e} m/rad");
+    assert!(worst < 1e-5, "{worst}");
 }

@@ -3,6 +3,7 @@
 //! the step and contact quantities — everything the physics penalty needs.
 
 use super::control::{MatN, N, VecN};
+use nalgebra::SMatrix;
 
 /// Contact quantities over one control step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -60,6 +61,8 @@ pub struct Annotation {
     /// Robot dofs that move: the first `free_dofs` (7 arm joints with the
     /// fingers locked, 9 otherwise). Rows and columns of locked dofs are 0.
     pub free_dofs: usize,
+    /// J_p(q_t): the grip site's translational Jacobian (world).
+    pub grip_jac: SMatrix<f64, 3, N>,
     /// (q̇_{t+1} − q̇_t)/Δt.
     pub qdd_obs: VecN,
     /// Contact quantities.
@@ -83,6 +86,7 @@ impl Annotation {
             tau: VecN::zeros(),
             tau_rest: VecN::zeros(),
             free_dofs: N,
+            grip_jac: SMatrix::zeros(),
             qdd_obs: VecN::zeros(),
             contact: ContactQuantities::default(),
         }
@@ -102,6 +106,7 @@ impl Annotation {
             self.mass.row_mut(i).fill(0.0);
             self.mass.column_mut(i).fill(0.0);
             self.a.row_mut(i).fill(0.0);
+            self.grip_jac.column_mut(i).fill(0.0);
             for v in [
                 &mut self.q,
                 &mut self.qd,

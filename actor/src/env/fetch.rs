@@ -413,6 +413,7 @@ impl FetchEnv {
         let ann = &mut self.annotation;
         ann.q = state.q;
         ann.qd = state.qd;
+        ann.grip_jac = state.jac.fixed_rows::<3>(0).into_owned();
         ann.mass = state.mass;
         ann.gravity = VecN::from_iterator(self.data.qfrc_gravity.iter().take(N).copied());
         ann.a = affine.a;

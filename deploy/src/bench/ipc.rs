@@ -3,7 +3,7 @@
 //! per-thread), over real shared memory and the production service settings
 //! (`IpcConfig::default()`).
 //!
-//! - Transitions: P publisher threads send `--messages` 1256-byte records in
+//! - Transitions: P publisher threads send `--messages` 1360-byte records in
 //!   total to one learner thread that sleeps in the `Waiter` and drains;
 //!   rate = messages / (start barrier → last record received). Lossless
 //!   check: every record arrives, in order per publisher, none undelivered

@@ -214,9 +214,6 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
             }
             .into();
             let mut l = Learner::new(&c, dims, Box::new(sparse));
-            if phys {
-                l.set_arm_model(crate::train::inproc::arm_model()?);
-            }
             let mut filler = Filler::new();
             filler.fill(&mut l, dims, 100_000)?;
             learners.push((phys, l, filler, Vec::new(), Vec::new()));

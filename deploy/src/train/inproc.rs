@@ -24,7 +24,6 @@ use piper_actor::env::task::TaskId;
 use piper_actor::worker::{ActorWorker, WorkerConfig, WorkerState, WorkerStats};
 use piper_learner::config::TrainConfig;
 use piper_learner::learner::{EnvDims, Learner};
-use piper_learner::physics::data::ArmModel;
 use piper_protocol::policy::PolicySpec;
 use piper_protocol::transition::Transition;
 use serde::{Deserialize, Serialize};
@@ -66,10 +65,7 @@ pub fn new_learner(cfg: &TrainConfig, env: &EnvConfig) -> Result<(Learner, EnvDi
     let reward = Box::new(move |a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]| {
         compute_reward(a, d, reward_type, threshold, out)
     });
-    let mut learner = Learner::new(cfg, dims, reward);
-    if cfg.physics.enabled {
-        learner.set_arm_model(arm_model()?);
-    }
+    let learner = Learner::new(cfg, dims, reward);
     if let Some(ph) = learner.physics() {
         let (pinn_every, penalty_every) = ph.cadence();
         tracing::info!(
@@ -80,23 +76,6 @@ pub fn new_learner(cfg: &TrainConfig, env: &EnvConfig) -> Result<(Learner, EnvDi
         );
     }
     Ok((learner, dims))
-}
-
-/// The 9-dof arm model the physics module evaluates J and FK with
-/// (`assets/fetch/arm.xml`: the arm fixed at the tasks' base pose).
-pub fn arm_model() -> Result<ArmModel> {
-    let path = piper_actor::env::fetch::assets_dir()
-        .join("fetch")
-        .join("arm.xml");
-    let model = piper_oracle::load(&path).with_context(|| format!("load {}", path.display()))?;
-    let grip_site = model
-        .site("robot0:grip")
-        .ok_or_else(|| anyhow!("{}: no site robot0:grip", path.display()))?;
-    Ok(ArmModel {
-        data: piper_oracle::Data::new(&model),
-        model,
-        grip_site,
-    })
 }
 
 enum ToActor {

@@ -7,14 +7,13 @@
 //! `q̇`, `q̈_obs` `[B,n]`; for object tasks the object's velocity
 //! `v = (obs[14..17] + obs[20..23]) / Δt` (the observation holds
 //! `(v_obj − v_grip)Δt` and `v_grip Δt`) at s_t and s_{t+1}, its observed
-//! acceleration `(v' − v)/Δt`, and the contact terms; the gripper
-//! Jacobian `J` `[B,3,n]` and the gripper's position and velocity terms when
-//! an arm model is given.
+//! acceleration `(v' − v)/Δt`, and the contact terms; when asked, the
+//! gripper Jacobian `J` `[B,3,n]` (the record's, exact from the actor's
+//! oracle) and `x + J q̇ Δt`.
 
 use crate::batch::Row;
 use burn::prelude::*;
-use piper_oracle::{Data, Model, jacobian, kinematics};
-use piper_protocol::fetch::object_velocity;
+use piper_protocol::fetch::{object_obs, object_velocity, reach_obs};
 use piper_protocol::transition::{DOF, MAX_ACTION};
 
 /// Physics tensors of a batch (plain device).
@@ -37,7 +36,7 @@ pub struct PhysicsBatch {
     pub qdd_obs: Tensor<2>,
     /// Object tasks: the object terms.
     pub object: Option<ObjectBatch>,
-    /// With an arm model: gripper terms.
+    /// Gripper terms (when the reach term needs them).
     pub grip: Option<GripBatch>,
 }
 
@@ -99,7 +98,7 @@ pub struct ObjectBatch {
     pub touched: Tensor<2>,
 }
 
-/// Gripper quantities (with an arm model).
+/// Gripper quantities (from the record's grip Jacobian).
 #[derive(Clone, Debug)]
 pub struct GripBatch {
     /// Site Jacobian of the gripper `[B, 3, n]`.
@@ -109,16 +108,6 @@ pub struct GripBatch {
     pub drift: Tensor<2>,
     /// Desired goal `[B, 3]`.
     pub goal: Tensor<2>,
-}
-
-/// The arm model the learner evaluates J and FK with (dofs = the record's 9).
-pub struct ArmModel {
-    /// The model (`assets/fetch/arm.xml`).
-    pub model: Model,
-    /// Its workspace.
-    pub data: Data,
-    /// Index of the gripper site.
-    pub grip_site: usize,
 }
 
 /// Control period of the Fetch tasks (s).
@@ -134,7 +123,7 @@ pub fn physics_batch<'a>(
     action_dim: usize,
     free_dofs: usize,
     has_object: bool,
-    arm: Option<&mut ArmModel>,
+    grip: bool,
     device: &Device,
 ) -> PhysicsBatch {
     let b = rows.len();
@@ -191,29 +180,18 @@ pub fn physics_batch<'a>(
             touched: t2(touched, b, 1, device),
         }
     });
-    let grip = arm.map(|arm| {
-        let nv = arm.model.nv;
+    let grip = grip.then(|| {
         let mut jac = Vec::with_capacity(b * 3 * n);
         let mut drift = Vec::with_capacity(b * 3);
         let mut goal = Vec::with_capacity(b * 3);
-        let mut jp = nalgebra::Matrix3xX::zeros(nv);
-        let mut jr = nalgebra::Matrix3xX::zeros(nv);
-        let mut q = vec![0.0f64; DOF];
         for Row { t, goal: g, .. } in rows {
-            for (d, &v) in q.iter_mut().zip(&t.q) {
-                *d = f64::from(v);
-            }
-            let ok = kinematics::forward(&arm.model, &mut arm.data, &q).is_ok()
-                && jacobian::site(&arm.model, &arm.data, arm.grip_site, &mut jp, &mut jr).is_ok();
-            let x = arm.data.site_xpos[arm.grip_site];
+            // Both observations start with the grip position.
+            debug_assert_eq!(object_obs::GRIP_POS, reach_obs::GRIP_POS);
             for r in 0..3 {
-                let mut v = if ok { x[r] } else { 0.0 };
-                for col in 0..n.min(nv) {
-                    let jv = if ok { jp[(r, col)] } else { 0.0 };
-                    jac.push(jv as f32);
-                    v += jv * f64::from(t.qd[col]) * f64::from(DT);
-                }
-                drift.push(v as f32);
+                let row = &t.grip_jac[r * DOF..r * DOF + n];
+                jac.extend_from_slice(row);
+                let jqd: f32 = row.iter().zip(&t.qd[..n]).map(|(j, v)| j * v).sum();
+                drift.push(t.obs[object_obs::GRIP_POS.start + r] + jqd * DT);
             }
             goal.extend_from_slice(g);
         }
