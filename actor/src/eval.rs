@@ -1,8 +1,20 @@
 //! Deterministic evaluation: N episodes with the policy's mean action, on a
 //! fixed set of episode seeds (the same goals at every evaluation of a run
-//! and across algorithms), success and final goal distance at the last step.
+//! and across algorithms), success and final goal distance at the last step,
+//! and three per-episode measures of how the motion was made (means over the
+//! episodes):
+//!
+//! - action smoothness: the mean over the episode's steps t ≥ 1 of
+//!   ‖a_t − a_{t−1}‖² (the actions as executed, clipped to [−1, 1]);
+//! - gripper jerk: the mean over steps t ≥ 3 of ‖Δ³p_t‖ / Δt³ (m/s³), p the
+//!   grip site position (the observation's first three values, p_0 at reset)
+//!   and Δt the control period;
+//! - actuator energy: Σ_t Σ_i |τ̄_i q̇̄_i| Δt (J) over the robot's joints, τ̄
+//!   the step-mean torque of the step's annotation and q̇̄ = q̇_t + ½ q̈_obs Δt
+//!   its mean velocity over the step (the annotation's q̇_t and q̈_obs).
 
-use crate::env::fetch::{EnvConfig, EnvError, FetchEnv, ResetOverrides};
+use crate::env::annotate::Annotation;
+use crate::env::fetch::{EnvConfig, EnvError, FetchEnv, Observation, ResetOverrides};
 use crate::env::reward::goal_distance;
 use crate::env::vec_env::episode_seed;
 use crate::worker::WorkerError;
@@ -23,6 +35,82 @@ pub struct EvalResult {
     pub final_distance_mm: f64,
     /// Mean undiscounted return.
     pub mean_return: f64,
+    /// Mean over episodes of the mean ‖a_t − a_{t−1}‖².
+    pub action_smoothness: f64,
+    /// Mean over episodes of the mean grip-site jerk ‖Δ³p‖/Δt³ (m/s³).
+    pub gripper_jerk: f64,
+    /// Mean over episodes of the actuator energy Σ|τ·q̇|Δt (J).
+    pub energy_j: f64,
+}
+
+/// The per-episode motion measures of [`EvalResult`], accumulated step by step.
+#[derive(Default)]
+struct Motion {
+    prev_action: Option<Vec<f64>>,
+    /// The last four grip positions, newest last.
+    grip: Vec<[f64; 3]>,
+    smooth_sum: f64,
+    smooth_n: usize,
+    jerk_sum: f64,
+    jerk_n: usize,
+    energy: f64,
+}
+
+impl Motion {
+    fn new(grip0: [f64; 3]) -> Motion {
+        Motion {
+            grip: vec![grip0],
+            ..Motion::default()
+        }
+    }
+
+    /// One step: the executed action, the grip position after it, the
+    /// step's annotation.
+    fn step(&mut self, action: &[f64], grip: [f64; 3], ann: &Annotation, dt: f64) {
+        if let Some(prev) = &self.prev_action {
+            self.smooth_sum += prev
+                .iter()
+                .zip(action)
+                .map(|(p, a)| (a - p).powi(2))
+                .sum::<f64>();
+            self.smooth_n += 1;
+        }
+        self.prev_action = Some(action.to_vec());
+        self.grip.push(grip);
+        if self.grip.len() > 4 {
+            self.grip.remove(0);
+        }
+        if let [p0, p1, p2, p3] = self.grip[..] {
+            let j: f64 = (0..3)
+                .map(|i| (p3[i] - 3.0 * p2[i] + 3.0 * p1[i] - p0[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            self.jerk_sum += j / dt.powi(3);
+            self.jerk_n += 1;
+        }
+        let qd_mean = ann.qd + ann.qdd_obs * (0.5 * dt);
+        self.energy += ann
+            .tau
+            .iter()
+            .zip(qd_mean.iter())
+            .map(|(t, v)| (t * v).abs())
+            .sum::<f64>()
+            * dt;
+    }
+
+    /// (smoothness, jerk, energy) of the episode.
+    fn finish(&self) -> (f64, f64, f64) {
+        (
+            self.smooth_sum / self.smooth_n.max(1) as f64,
+            self.jerk_sum / self.jerk_n.max(1) as f64,
+            self.energy,
+        )
+    }
+}
+
+/// The grip site position of an observation (its first three values).
+fn grip_position(obs: &Observation) -> [f64; 3] {
+    [obs.observation[0], obs.observation[1], obs.observation[2]]
 }
 
 /// Runs `episodes` deterministic episodes of `policy` on `env`.
@@ -34,6 +122,7 @@ pub fn evaluate(
     let a = env.action_dim();
     let (mut obs32, mut input, mut act32) = (Vec::new(), Vec::new(), vec![0.0f32; a]);
     let mut action = vec![0.0f64; a];
+    let dt = env.params().dt();
     let mut r = EvalResult {
         episodes,
         ..EvalResult::default()
@@ -43,20 +132,26 @@ pub fn evaluate(
             episode_seed(EVAL_SEED, 0, k as u64),
             &ResetOverrides::default(),
         )?;
+        let mut motion = Motion::new(grip_position(&obs));
         loop {
             obs32.clear();
             obs32.extend(obs.observation.iter().map(|&v| v as f32));
             policy_input(&obs32, &obs.desired_goal.map(|v| v as f32), &mut input);
             policy.deterministic(&input, &mut act32)?;
             for (d, s) in action.iter_mut().zip(&act32) {
-                *d = f64::from(*s);
+                *d = f64::from(*s).clamp(-1.0, 1.0);
             }
             let out = env.step(&action)?;
+            motion.step(&action, grip_position(&out.obs), env.annotation(), dt);
             r.mean_return += out.reward;
             if out.truncated || out.terminated {
                 r.success_rate += f64::from(u8::from(out.is_success));
                 r.final_distance_mm +=
                     1000.0 * goal_distance(&out.obs.achieved_goal, &out.obs.desired_goal);
+                let (smooth, jerk, energy) = motion.finish();
+                r.action_smoothness += smooth;
+                r.gripper_jerk += jerk;
+                r.energy_j += energy;
                 break;
             }
             obs = out.obs;
@@ -66,10 +161,46 @@ pub fn evaluate(
     r.success_rate /= n;
     r.final_distance_mm /= n;
     r.mean_return /= n;
+    r.action_smoothness /= n;
+    r.gripper_jerk /= n;
+    r.energy_j /= n;
     Ok(r)
 }
 
 /// A fresh environment for evaluation.
 pub fn eval_env(config: &EnvConfig) -> Result<FetchEnv, EnvError> {
     FetchEnv::new(config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn motion_measures_match_hand_computed_values() {
+        let dt = 0.5;
+        let mut ann = Annotation::zeros(4);
+        ann.tau[0] = 2.0;
+        ann.tau[1] = -1.0;
+        ann.qd[0] = 1.0;
+        ann.qd[1] = 3.0;
+        // q̇̄ = q̇ + ½ q̈ Δt: joint 0 at 1 + 0.25 · 4 = 2, joint 1 at 3.
+        ann.qdd_obs[0] = 4.0;
+        let mut m = Motion::new([0.0; 3]);
+        // p_t = (t³, 0, 0): Δ³p = 6 at every t ≥ 3.
+        for (t, a) in [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+            .iter()
+            .enumerate()
+        {
+            let x = ((t + 1) as f64).powi(3);
+            m.step(a, [x, 0.0, 0.0], &ann, dt);
+        }
+        let (smooth, jerk, energy) = m.finish();
+        // ‖Δa‖²: 1, 1, 1 over three differences.
+        assert!((smooth - 1.0).abs() < 1e-12, "{smooth}");
+        // Jerk at t = 3 and 4: 6 / 0.125 = 48.
+        assert!((jerk - 48.0).abs() < 1e-9, "{jerk}");
+        // (|2 · 2| + |−1 · 3|) · 0.5 = 3.5 per step, four steps.
+        assert!((energy - 14.0).abs() < 1e-12, "{energy}");
+    }
 }

@@ -7,8 +7,9 @@ use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// First columns of every row.
-pub const BASE_COLUMNS: [&str; 7] = [
+/// First columns of every row (the last three: the evaluation's motion
+/// measures, see [`piper_actor::eval`]).
+pub const BASE_COLUMNS: [&str; 10] = [
     "env_steps",
     "updates",
     "wall_s",
@@ -16,6 +17,9 @@ pub const BASE_COLUMNS: [&str; 7] = [
     "final_distance_mm",
     "mean_return",
     "replay_size",
+    "action_smoothness",
+    "gripper_jerk",
+    "energy_j",
 ];
 
 /// Mean of named values between two evaluations.
@@ -130,6 +134,9 @@ impl MetricsCsv {
             format!("{:.2}", row.eval.final_distance_mm),
             format!("{:.4}", row.eval.mean_return),
             row.replay_size.to_string(),
+            format!("{:.6e}", row.eval.action_smoothness),
+            format!("{:.6e}", row.eval.gripper_jerk),
+            format!("{:.6e}", row.eval.energy_j),
         ];
         for name in &self.extra {
             cells.push(
