@@ -4,6 +4,7 @@ mod bench;
 mod distributed;
 mod env_cmd;
 mod oracle_cmd;
+mod reproduce;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +41,9 @@ enum Command {
     /// Train an agent (writes config.toml, metrics.csv, summary.json and
     /// checkpoints into the run directory).
     Train(train::Args),
+    /// The paper's Tables 2 and 3: run the matrix of seeds, variants and
+    /// tasks (resumable), then write report.md, results.json and plots.
+    Reproduce(reproduce::Args),
     /// Benchmarks (environment steps/s, IPC transport).
     Bench(bench::Args),
     /// The learner process of a distributed run (`piper train` starts it;
@@ -60,6 +64,7 @@ fn main() -> ExitCode {
         Command::Env(args) => env_cmd::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Train(args) => train::run(&args),
+        Command::Reproduce(args) => reproduce::run(&args),
         Command::Learner(args) => distributed::learner::run(&args),
         Command::Actor(args) => distributed::actor::run(&args),
     };
