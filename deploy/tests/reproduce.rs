@@ -250,6 +250,9 @@ fn an_interrupted_smoke_reproduction_resumes_to_the_same_results() {
         log.contains("finished=1") || log.contains("finished=2"),
         "finished runs are skipped: {log}"
     );
+    if log.contains("finished=1") {
+        assert!(log.contains("resume=true"), "the second run resumes: {log}");
+    }
     let a = std::fs::read_to_string(whole.join("results.json")).expect("results");
     let b = std::fs::read_to_string(split.join("results.json")).expect("results");
     assert_eq!(a, b, "resumed and uninterrupted reproductions differ");
