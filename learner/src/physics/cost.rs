@@ -99,7 +99,7 @@ pub fn physics_parts(
 
 /// The default `(pinn_every, penalty_every)` of an off-policy run with
 /// observation width `obs`, `action` actions and `free_dofs` moving joints:
-/// the PINN step and the penalty each get half of `cost_share`, and each
+/// the PINN step and the penalty each get 40 % of `cost_share`, and each
 /// runs every k-th time with the smallest such k. Explicit values in
 /// `cfg.physics` are kept. PPO's penalty joins every minibatch: (1, 1).
 pub fn cadence(cfg: &TrainConfig, obs: usize, action: usize, free_dofs: usize) -> (u64, u64) {
@@ -122,7 +122,9 @@ pub fn cadence(cfg: &TrainConfig, obs: usize, action: usize, free_dofs: usize) -
         Algo::Td3 => 1.0 / cfg.td3.policy_delay.max(1) as f64,
         _ => 1.0,
     };
-    let budget = 0.5 * f64::from(p.cost_share.max(1e-6)) * agent;
+    // Each part gets 40 % of the share; the rest is margin for the model's
+    // error (measured: it underestimates PIPER at TQC [256, 256] by ~20 %).
+    let budget = 0.4 * f64::from(p.cost_share.max(1e-6)) * agent;
     let every = |cost: f64| (cost / budget).ceil().max(1.0) as u64;
     (
         p.pinn_every.unwrap_or_else(|| every(step)),
