@@ -4,6 +4,7 @@ mod bench;
 mod distributed;
 mod env_cmd;
 mod oracle_cmd;
+mod process;
 mod reproduce;
 mod train;
 

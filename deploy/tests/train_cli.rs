@@ -144,3 +144,62 @@ fn bad_presets_and_flags_are_clear_errors() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("FetchFly"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// SIGTERM stops an in-process run at the next episode boundary with a
+/// checkpoint and exit status 0, without a summary (the run is not done);
+/// `--resume` then finishes it.
+#[test]
+fn sigterm_checkpoints_an_in_process_run() {
+    let out = tmp("sigterm");
+    let o = out.display().to_string();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_piper"))
+        .args([
+            "train",
+            "--inproc",
+            "--task",
+            "FetchReach-v4",
+            "--algo",
+            "sac",
+            "--steps",
+            "1000000",
+            "--eval-episodes",
+            "2",
+            "--eval-every",
+            "500",
+            "--out",
+            &o,
+        ])
+        .stderr(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("start piper train");
+    // Wait until it trains (two evaluation rows).
+    let t0 = std::time::Instant::now();
+    let rows = || std::fs::read_to_string(out.join("metrics.csv")).map_or(0, |t| t.lines().count());
+    // header + the evaluations at 0, 500, 1000
+    while rows() < 4 {
+        assert!(t0.elapsed().as_secs() < 120, "no progress");
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+    let status = child.wait().expect("wait");
+    assert!(status.success(), "{status}");
+    assert!(out.join("checkpoint").join("policy.f32").exists());
+    assert!(
+        !out.join("summary.json").exists(),
+        "an interrupted run has no summary"
+    );
+    let trainer: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("checkpoint").join("trainer.json")).expect("trainer"),
+    )
+    .expect("json");
+    let at = trainer["env_steps"].as_u64().expect("env_steps");
+    assert!(at >= 1000 && at.is_multiple_of(50), "checkpoint at {at}");
+    ok(&train(
+        &out,
+        &["--steps", &(at + 100).to_string(), "--resume"],
+    ));
+    assert!(out.join("summary.json").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}

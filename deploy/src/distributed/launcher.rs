@@ -87,7 +87,7 @@ impl Launcher {
             c.arg("--log-json");
         }
         c.stdin(Stdio::null()).stdout(Stdio::null());
-        die_with_parent(&mut c);
+        crate::process::die_with_parent(&mut c, false);
         c
     }
 
@@ -415,27 +415,4 @@ fn patch_summary(out: &Path, restarts: u64) -> Result<String> {
     std::fs::write(&path, serde_json::to_string_pretty(&v)? + "\n")
         .with_context(|| format!("write {}", path.display()))?;
     Ok(serde_json::to_string(&v)?)
-}
-
-/// Makes the child receive SIGTERM when the launcher dies, however it dies
-/// (a SIGKILLed launcher cannot stop its children itself): the learner
-/// then checkpoints and the actors stop, as on Ctrl-C. Linux's
-/// `PR_SET_PDEATHSIG`, set between fork and exec.
-fn die_with_parent(c: &mut Process) {
-    use std::os::unix::process::CommandExt;
-    let parent = std::process::id();
-    // SAFETY: the closure runs in the forked child before exec and calls
-    // only async-signal-safe functions (prctl, getppid, kill).
-    unsafe {
-        c.pre_exec(move || {
-            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
-                return Err(std::io::Error::last_os_error());
-            }
-            // The launcher may have died before prctl: then act on it now.
-            if libc::getppid() != parent as libc::pid_t {
-                libc::kill(libc::getpid(), libc::SIGTERM);
-            }
-            Ok(())
-        });
-    }
 }

@@ -5,45 +5,19 @@
 //! resumed (`--resume`); one without starts over. The children get their
 //! own process group (a terminal's Ctrl-C reaches this process only) and
 //! SIGTERM when this process dies (`PR_SET_PDEATHSIG`). On SIGINT/SIGTERM
-//! the children get SIGTERM and are waited for: each run keeps its last
-//! checkpoint (in-process training resumes from it exactly), and rerunning
-//! the same command continues the reproduction.
+//! the children get SIGTERM and are waited for: each writes a checkpoint at
+//! its next episode boundary and exits (in-process training resumes from it
+//! exactly), and rerunning the same command continues the reproduction.
 
 use super::run_dir;
 use anyhow::{Context, Result, bail};
 use piper_learner::config::TrainConfig;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicI32, Ordering};
 use std::time::{Duration, Instant};
 
 /// How often the progress lines are logged.
 const PROGRESS_EVERY: Duration = Duration::from_secs(15);
-
-/// The signal that asked us to stop (0: none).
-static STOP: AtomicI32 = AtomicI32::new(0);
-
-extern "C" fn on_signal(sig: libc::c_int) {
-    STOP.store(sig, Ordering::SeqCst);
-}
-
-/// Catches SIGINT and SIGTERM into [`STOP`].
-fn install_handlers() -> Result<()> {
-    for sig in [libc::SIGINT, libc::SIGTERM] {
-        // SAFETY: `on_signal` only stores to an atomic (async-signal-safe);
-        // the sigaction struct is fully initialised before the call.
-        let rc = unsafe {
-            let mut sa: libc::sigaction = std::mem::zeroed();
-            sa.sa_sigaction = on_signal as *const () as libc::sighandler_t;
-            libc::sigemptyset(&mut sa.sa_mask);
-            libc::sigaction(sig, &sa, std::ptr::null_mut())
-        };
-        if rc != 0 {
-            return Err(std::io::Error::last_os_error()).context("install a signal handler");
-        }
-    }
-    Ok(())
-}
 
 /// One run to bring to its end.
 #[derive(Clone, Debug)]
@@ -132,28 +106,9 @@ fn spawn(exe: &Path, job: &Job, start: Start) -> Result<Child> {
     if start == Start::Resume {
         c.arg("--resume");
     }
-    own_group_and_die_with_parent(&mut c);
+    crate::process::die_with_parent(&mut c, true);
     c.spawn()
         .with_context(|| format!("start {} train for {}", exe.display(), job.name))
-}
-
-/// The child gets its own process group and SIGTERM when this process dies.
-fn own_group_and_die_with_parent(c: &mut Command) {
-    use std::os::unix::process::CommandExt;
-    let parent = std::process::id();
-    // SAFETY: the closure runs in the forked child before exec and calls
-    // only async-signal-safe functions (setpgid, prctl, getppid, kill).
-    unsafe {
-        c.pre_exec(move || {
-            if libc::setpgid(0, 0) != 0 || libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
-                return Err(std::io::Error::last_os_error());
-            }
-            if libc::getppid() != parent as libc::pid_t {
-                libc::kill(libc::getpid(), libc::SIGTERM);
-            }
-            Ok(())
-        });
-    }
 }
 
 /// How running the jobs ended.
@@ -177,7 +132,7 @@ struct Running {
 
 /// Runs `jobs` with up to `parallel` children of `exe` at once.
 pub fn run(exe: &Path, jobs: &[Job], parallel: usize) -> Result<Outcome> {
-    install_handlers()?;
+    crate::process::catch_stop_signals()?;
     let mut pending = Vec::new();
     let mut outcome = Outcome {
         completed: 0,
@@ -205,8 +160,7 @@ pub fn run(exe: &Path, jobs: &[Job], parallel: usize) -> Result<Outcome> {
     let (t0, mut last_progress) = (Instant::now(), Instant::now());
     let mut done_steps = 0u64;
     loop {
-        let sig = STOP.load(Ordering::SeqCst);
-        if sig != 0 {
+        if let Some(sig) = crate::process::stop_requested() {
             outcome.interrupted = Some(sig);
             for r in &running {
                 // SAFETY: kill(2) on our own child's pid.

@@ -345,6 +345,20 @@ impl InProcess {
             self.state.next_eval = self.cfg.run.eval_every;
         }
         while self.state.env_steps < total {
+            // SIGINT/SIGTERM: stop at the next episode boundary with a
+            // checkpoint (`--resume` continues from it exactly).
+            if let Some(sig) = crate::process::stop_requested()
+                && self.at_boundary()
+            {
+                self.checkpoint()?;
+                tracing::info!(
+                    signal = sig,
+                    env_steps = self.state.env_steps,
+                    "stopped by a signal; `piper train --out DIR --resume` continues"
+                );
+                self.state.summary.env_steps = self.state.env_steps;
+                return Ok(self.state.summary.clone());
+            }
             // Quiescent point: the actor is idle (a checkpoint resumes here).
             let w = self.weights();
             self.send(ToActor::Step(w))?;

@@ -161,6 +161,7 @@ pub fn run(args: &Args) -> Result<()> {
         out = %out.display(),
         "train (in-process)"
     );
+    crate::process::catch_stop_signals()?;
     let mut run = inproc::InProcess::new(cfg, &out, args.resume)?;
     let summary = run.run(None)?;
     println!("{}", serde_json::to_string(&summary)?);
