@@ -253,9 +253,21 @@ fn an_interrupted_smoke_reproduction_resumes_to_the_same_results() {
     if log.contains("finished=1") {
         assert!(log.contains("resume=true"), "the second run resumes: {log}");
     }
-    let a = std::fs::read_to_string(whole.join("results.json")).expect("results");
-    let b = std::fs::read_to_string(split.join("results.json")).expect("results");
-    assert_eq!(a, b, "resumed and uninterrupted reproductions differ");
+    // Everything but the commit the two were written at (a commit between
+    // them changes it; the runs' results must not).
+    let results = |dir: &Path| {
+        let mut v: Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("results.json")).expect("results"),
+        )
+        .expect("json");
+        v.as_object_mut().expect("object").remove("commit");
+        v
+    };
+    assert_eq!(
+        results(&whole),
+        results(&split),
+        "resumed and uninterrupted reproductions differ"
+    );
     let _ = std::fs::remove_dir_all(&whole);
     let _ = std::fs::remove_dir_all(&split);
 }
