@@ -252,7 +252,9 @@ struct PhysicsState {
 impl Physics {
     /// PIPER for a task of `obs_dim` observations, `action_dim` actions and
     /// `free_dofs` moving robot dofs (the residual, the PINN's joint outputs
-    /// and the telemetry cover those only; clamped to 1..=[`DOF`]).
+    /// and the telemetry cover those only; clamped to 1..=[`DOF`]). An unset
+    /// `pinn_every` / `penalty_every` means every update here; the learner
+    /// fills them from [`cost::cadence`] first.
     pub fn new(
         cfg: &PhysicsConfig,
         family: TaskKind,
