@@ -46,9 +46,11 @@ pub struct EvalResult {
 /// The per-episode motion measures of [`EvalResult`], accumulated step by step.
 #[derive(Default)]
 struct Motion {
-    prev_action: Option<Vec<f64>>,
-    /// The last four grip positions, newest last.
-    grip: Vec<[f64; 3]>,
+    /// The previous executed action (empty before the first step).
+    prev_action: Vec<f64>,
+    /// The last four grip positions, newest last (`grip_n` of them valid).
+    grip: [[f64; 3]; 4],
+    grip_n: usize,
     smooth_sum: f64,
     smooth_n: usize,
     jerk_sum: f64,
@@ -58,29 +60,35 @@ struct Motion {
 
 impl Motion {
     fn new(grip0: [f64; 3]) -> Motion {
-        Motion {
-            grip: vec![grip0],
-            ..Motion::default()
-        }
+        let mut m = Motion::default();
+        m.push_grip(grip0);
+        m
+    }
+
+    /// Appends a grip position to the four-position window.
+    fn push_grip(&mut self, p: [f64; 3]) {
+        self.grip.rotate_left(1);
+        self.grip[3] = p;
+        self.grip_n = (self.grip_n + 1).min(4);
     }
 
     /// One step: the executed action, the grip position after it, the
     /// step's annotation.
     fn step(&mut self, action: &[f64], grip: [f64; 3], ann: &Annotation, dt: f64) {
-        if let Some(prev) = &self.prev_action {
-            self.smooth_sum += prev
+        if !self.prev_action.is_empty() {
+            self.smooth_sum += self
+                .prev_action
                 .iter()
                 .zip(action)
                 .map(|(p, a)| (a - p).powi(2))
                 .sum::<f64>();
             self.smooth_n += 1;
         }
-        self.prev_action = Some(action.to_vec());
-        self.grip.push(grip);
-        if self.grip.len() > 4 {
-            self.grip.remove(0);
-        }
-        if let [p0, p1, p2, p3] = self.grip[..] {
+        self.prev_action.clear();
+        self.prev_action.extend_from_slice(action);
+        self.push_grip(grip);
+        if self.grip_n == 4 {
+            let [p0, p1, p2, p3] = self.grip;
             let j: f64 = (0..3)
                 .map(|i| (p3[i] - 3.0 * p2[i] + 3.0 * p1[i] - p0[i]).powi(2))
                 .sum::<f64>()

@@ -10,7 +10,9 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-fn train(out: &Path, extra: &[&str]) -> std::process::Output {
+/// `piper train --inproc` FetchReach SAC seed 3 (4 evaluation episodes
+/// every 500 steps) into `out`, plus `extra`.
+fn train_command(out: &Path, extra: &[&str]) -> Command {
     let mut args = vec![
         "train",
         "--inproc",
@@ -29,10 +31,13 @@ fn train(out: &Path, extra: &[&str]) -> std::process::Output {
     let o = out.display().to_string();
     args.push(&o);
     args.extend(extra);
-    Command::new(env!("CARGO_BIN_EXE_piper"))
-        .args(&args)
-        .output()
-        .expect("run piper train")
+    let mut c = Command::new(env!("CARGO_BIN_EXE_piper"));
+    c.args(&args);
+    c
+}
+
+fn train(out: &Path, extra: &[&str]) -> std::process::Output {
+    train_command(out, extra).output().expect("run piper train")
 }
 
 fn ok(o: &std::process::Output) {
@@ -151,29 +156,12 @@ fn bad_presets_and_flags_are_clear_errors() {
 #[test]
 fn sigterm_checkpoints_an_in_process_run() {
     let out = tmp("sigterm");
-    let o = out.display().to_string();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_piper"))
-        .args([
-            "train",
-            "--inproc",
-            "--task",
-            "FetchReach-v4",
-            "--algo",
-            "sac",
-            "--steps",
-            "1000000",
-            "--eval-episodes",
-            "2",
-            "--eval-every",
-            "500",
-            "--out",
-            &o,
-        ])
+    let mut child = train_command(&out, &["--steps", "1000000"])
         .stderr(std::process::Stdio::null())
         .stdout(std::process::Stdio::null())
         .spawn()
         .expect("start piper train");
-    // Wait until it trains (two evaluation rows).
+    // Wait until it trains (the evaluations at 0, 500 and 1000 steps).
     let t0 = std::time::Instant::now();
     let rows = || std::fs::read_to_string(out.join("metrics.csv")).map_or(0, |t| t.lines().count());
     // header + the evaluations at 0, 500, 1000

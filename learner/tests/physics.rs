@@ -200,17 +200,23 @@ impl Reference {
     }
 }
 
-#[test]
-fn physics_gradient_equals_finite_differences_and_the_closed_form() {
-    let d = Device::flex();
-    let ad = d.clone().autodiff();
-    let spec = PolicySpec {
+/// A linear deterministic policy `a = tanh(x W + w0)` (what [`Reference`]
+/// evaluates on the host).
+fn linear_policy() -> PolicySpec {
+    PolicySpec {
         kind: PolicyKind::Deterministic,
         input_dim: IN,
         hidden: vec![],
         action_dim: ACT,
         obs_clip: 10.0,
-    };
+    }
+}
+
+#[test]
+fn physics_gradient_equals_finite_differences_and_the_closed_form() {
+    let d = Device::flex();
+    let ad = d.clone().autodiff();
+    let spec = linear_policy();
     let cfg = PhysicsConfig {
         enabled: true,
         lambda: Some(0.5),
@@ -492,13 +498,7 @@ fn physics_terms_read_the_rows_the_physics_batch_describes() {
 fn the_penalty_joins_every_kth_actor_step_with_weight_k() {
     let d = Device::flex();
     let ad = d.clone().autodiff();
-    let spec = PolicySpec {
-        kind: PolicyKind::Deterministic,
-        input_dim: IN,
-        hidden: vec![],
-        action_dim: ACT,
-        obs_clip: 10.0,
-    };
+    let spec = linear_policy();
     let cfg = |k: u64| PhysicsConfig {
         enabled: true,
         lambda: Some(0.5),

@@ -88,29 +88,11 @@ pub fn run(a: &LearnArgs) -> Result<()> {
     }
     for &seed in &a.seeds {
         let args = train::Args {
-            task: a.task.clone(),
-            algo: a.algo,
-            seed,
-            preset: a.preset.clone(),
             steps: a.steps,
-            n_envs: None,
             eval_episodes: a.eval_episodes,
-            eval_every: None,
-            out: None,
-            resume: false,
-            actors: None,
-            run: None,
-            broadcast_every: 1,
-            prepare: false,
-            inproc: true,
             physics: a.physics,
             lambda_phys: a.lambda_phys,
-            beta: None,
-            w_reach: None,
-            w_push: None,
-            w_slide: None,
-            w_grasp: None,
-            w_residual: None,
+            ..train::Args::inproc(&a.task, a.algo, seed, &a.preset)
         };
         let cfg = train::resolve(&args)?;
         let tag = if cfg.physics.enabled { "-piper" } else { "" };

@@ -363,7 +363,7 @@ impl RunSpec {
     /// The run's full training configuration at `budget`.
     pub fn config(&self, budget: Budget) -> Result<TrainConfig> {
         let b = budget_row(budget, &self.task, self.algo)?;
-        let mut args = train_args(&self.task, self.algo, self.seed, b.preset);
+        let mut args = train::Args::inproc(&self.task, self.algo, self.seed, b.preset);
         args.steps = b.run.steps;
         args.eval_every = b.run.eval_every;
         args.eval_episodes = b.run.eval_episodes;
@@ -377,35 +377,6 @@ impl RunSpec {
         cfg.validate()
             .with_context(|| format!("configuration of {}", self.dir_name()))?;
         Ok(cfg)
-    }
-}
-
-/// `piper train --inproc` arguments with every option at its default.
-fn train_args(task: &str, algo: Algo, seed: u64, preset: &str) -> train::Args {
-    train::Args {
-        task: task.to_string(),
-        algo,
-        seed,
-        preset: preset.to_string(),
-        steps: None,
-        n_envs: None,
-        eval_episodes: None,
-        eval_every: None,
-        out: None,
-        resume: false,
-        actors: None,
-        run: None,
-        broadcast_every: 1,
-        prepare: false,
-        inproc: true,
-        physics: false,
-        lambda_phys: None,
-        beta: None,
-        w_reach: None,
-        w_push: None,
-        w_slide: None,
-        w_grasp: None,
-        w_residual: None,
     }
 }
 

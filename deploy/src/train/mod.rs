@@ -94,6 +94,38 @@ pub struct Args {
     pub w_residual: Option<f32>,
 }
 
+impl Args {
+    /// `piper train --inproc` arguments for `task`, `algo`, `seed` and
+    /// `preset` with every other option at its default.
+    pub fn inproc(task: &str, algo: Algo, seed: u64, preset: &str) -> Args {
+        Args {
+            task: task.to_string(),
+            algo,
+            seed,
+            preset: preset.to_string(),
+            steps: None,
+            n_envs: None,
+            eval_episodes: None,
+            eval_every: None,
+            out: None,
+            resume: false,
+            actors: None,
+            run: None,
+            broadcast_every: 1,
+            prepare: false,
+            inproc: true,
+            physics: false,
+            lambda_phys: None,
+            beta: None,
+            w_reach: None,
+            w_push: None,
+            w_slide: None,
+            w_grasp: None,
+            w_residual: None,
+        }
+    }
+}
+
 /// The resolved configuration of `args`.
 pub fn resolve(args: &Args) -> Result<TrainConfig> {
     let mut cfg = preset::resolve(&args.task, args.algo, &args.preset)?;

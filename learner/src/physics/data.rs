@@ -110,6 +110,12 @@ pub struct GripBatch {
     pub goal: Tensor<2>,
 }
 
+// Both observations start with the grip position (the reach term reads it).
+const _: () = assert!(
+    object_obs::GRIP_POS.start == reach_obs::GRIP_POS.start
+        && object_obs::GRIP_POS.end == reach_obs::GRIP_POS.end
+);
+
 /// Control period of the Fetch tasks (s).
 pub const DT: f32 = piper_protocol::fetch::CONTROL_PERIOD as f32;
 
@@ -185,8 +191,6 @@ pub fn physics_batch<'a>(
         let mut drift = Vec::with_capacity(b * 3);
         let mut goal = Vec::with_capacity(b * 3);
         for Row { t, goal: g, .. } in rows {
-            // Both observations start with the grip position.
-            debug_assert_eq!(object_obs::GRIP_POS, reach_obs::GRIP_POS);
             for r in 0..3 {
                 let row = &t.grip_jac[r * DOF..r * DOF + n];
                 jac.extend_from_slice(row);
