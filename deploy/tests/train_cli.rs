@@ -151,7 +151,7 @@ fn bad_presets_and_flags_are_clear_errors() {
 }
 
 /// SIGTERM stops an in-process run at the next episode boundary with a
-/// checkpoint and exit status 0, without a summary (the run is not done);
+/// checkpoint, exit status 0 and a summary that says it was interrupted;
 /// `--resume` then finishes it.
 #[test]
 fn sigterm_checkpoints_an_in_process_run() {
@@ -174,9 +174,14 @@ fn sigterm_checkpoints_an_in_process_run() {
     let status = child.wait().expect("wait");
     assert!(status.success(), "{status}");
     assert!(out.join("checkpoint").join("policy.f32").exists());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
     assert!(
-        !out.join("summary.json").exists(),
-        "an interrupted run has no summary"
+        summary["interrupted"]
+            .as_str()
+            .is_some_and(|s| s.contains("15")),
+        "an interrupted run says so: {summary}"
     );
     let trainer: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.join("checkpoint").join("trainer.json")).expect("trainer"),
@@ -188,6 +193,10 @@ fn sigterm_checkpoints_an_in_process_run() {
         &out,
         &["--steps", &(at + 100).to_string(), "--resume"],
     ));
-    assert!(out.join("summary.json").exists());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
+    assert!(summary.get("interrupted").is_none(), "{summary}");
+    assert_eq!(summary["env_steps"].as_u64(), Some(at + 100));
     let _ = std::fs::remove_dir_all(&out);
 }

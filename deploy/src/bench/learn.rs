@@ -6,7 +6,7 @@
 //! (`<out>/<task>-<algo>-<seed>`) with config, metrics and summary.
 
 use super::load_average;
-use crate::train::{self, inproc::InProcess};
+use crate::train::{self, inproc};
 use anyhow::Result;
 use piper_learner::config::Algo;
 use serde::Serialize;
@@ -103,7 +103,7 @@ pub fn run(a: &LearnArgs) -> Result<()> {
         std::fs::create_dir_all(&dir)?;
         std::fs::write(dir.join("config.toml"), cfg.to_toml())?;
         let load_before = load_average();
-        let s = InProcess::new(cfg, &dir, false)?.run(None)?;
+        let s = inproc::train(cfg, &dir, false)?;
         if s.steps_to_95.is_some_and(|n| n <= a.within) {
             reached += 1;
         }

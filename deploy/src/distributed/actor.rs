@@ -22,7 +22,7 @@
 //!   process with an error (non-zero exit) naming the run.
 
 use super::{check_run_name, env_dims, ipc_config, policy_spec, read_config, seconds};
-use crate::train::inproc::env_config;
+use crate::train::run_loop::env_config;
 use anyhow::{Context, Result, anyhow, bail};
 use piper_actor::worker::{ActorWorker, WorkerConfig, WorkerState, WorkerStats, actor_seed};
 use piper_protocol::control::{Command, Control, SenderKind};

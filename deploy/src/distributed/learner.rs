@@ -11,28 +11,23 @@
 //!   through a channel, broadcasts the newest weights the training thread
 //!   left in a slot, publishes the learner heartbeat (on the control service,
 //!   which every actor reads) and cleans up dead nodes.
-//! - the **training thread** (the main thread) owns the [`Learner`]: ingests
-//!   at the configured update-to-data ratio (off-policy: asynchronously, a
-//!   transition only when no update is owed), trains, hands weights to the
-//!   iceoryx2 thread every `--broadcast-every` updates (PPO: after each
-//!   rollout; its learner drops transitions of older versions), measures the
-//!   policy lag, evaluates every `run.eval_every` env steps into
-//!   `metrics.csv` (the in-process trainer's columns), checkpoints, and logs
-//!   live stats every `--stats-every` seconds.
+//! - the **training thread** (the main thread) runs the [`RunLoop`] (the
+//!   in-process trainer's: evaluations, checkpoints, metrics, summary) with
+//!   the [`SharedMemory`] transport: it ingests at the configured
+//!   update-to-data ratio (off-policy: asynchronously, a transition only when
+//!   no update is owed), trains, hands weights to the iceoryx2 thread every
+//!   `--broadcast-every` updates (PPO: after each rollout; its learner drops
+//!   transitions of older versions), measures the policy lag and logs live
+//!   stats every `--stats-every` seconds.
 //!
 //! At the end (or on SIGINT/SIGTERM, or a supervisor `Shutdown`) it writes a
 //! checkpoint and `summary.json`, tells the actors to shut down and waits
 //! (briefly) for them to leave.
 
 use super::{BACKLOG, HEARTBEAT_EVERY, check_run_name, ipc_config, read_config, seconds};
-use crate::train::checkpoint;
-use crate::train::inproc::{env_config, new_learner};
-use crate::train::metrics::{DistSummary, Means, MetricsCsv, Summary};
-use crate::train::metrics::{EvalPoint, evaluate_policy, metric_columns, record_eval};
+use crate::train::metrics::{DistSummary, Means, Summary};
+use crate::train::run_loop::{RunLoop, Transport};
 use anyhow::{Context, Result, anyhow, bail};
-use piper_actor::env::fetch::FetchEnv;
-use piper_learner::config::TrainConfig;
-use piper_learner::learner::Learner;
 use piper_protocol::control::{Command, Control, SenderKind};
 use piper_protocol::ipc::{
     ActorStatsSubscriber, ControlPublisher, ControlSubscriber, LearnerStatsPublisher, PiperNode,
@@ -43,7 +38,6 @@ use piper_protocol::record::unix_time_ns;
 use piper_protocol::stats::{ActorStats, LearnerStats};
 use piper_protocol::transition::Transition;
 use piper_protocol::weights::{Algo, WeightsHeader};
-use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -90,39 +84,6 @@ pub struct LearnerArgs {
     pub stats_every: f64,
 }
 
-/// The trainer state in `checkpoint/trainer.json` (the in-process trainer's
-/// shape, so either mode can resume the other's checkpoint).
-#[derive(Clone, Debug, Default, Serialize, Deserialize)]
-struct DistState {
-    env_steps: u64,
-    wall_s: f64,
-    next_eval: u64,
-    next_checkpoint: u64,
-    summary: Summary,
-    /// The in-process trainer's actor state (always null here).
-    worker: Option<serde_json::Value>,
-    /// Transitions rejected at the shared-memory boundary so far.
-    #[serde(default)]
-    rejected_transport: u64,
-}
-
-/// Loads `out/checkpoint` (or `checkpoint.old` if a crash hit the swap).
-fn load_checkpoint(out: &Path, learner: &mut Learner) -> Result<DistState> {
-    let Some(dir) = checkpoint::dir_to_load(out) else {
-        bail!(
-            "--resume: {} holds no checkpoint (the first one is written after run.checkpoint_every env steps)",
-            out.display()
-        );
-    };
-    learner
-        .load(&dir)
-        .with_context(|| format!("resume from {}", dir.display()))?;
-    let path = dir.join("trainer.json");
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("read {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parse {}", path.display()))
-}
-
 /// Runs `piper learner`; prints the summary as one JSON line on stdout.
 pub fn run(args: &LearnerArgs) -> Result<()> {
     check_run_name(&args.run)?;
@@ -141,35 +102,17 @@ pub fn run(args: &LearnerArgs) -> Result<()> {
             .map(Path::to_path_buf)
             .unwrap_or_default(),
     };
-    if !args.resume && out.join("checkpoint").exists() {
-        bail!(
-            "{} already holds a run; pass --resume to continue it",
-            out.display()
-        );
-    }
-    std::fs::create_dir_all(&out).with_context(|| format!("create {}", out.display()))?;
-    let env = env_config(&cfg)?;
-    // PPO: one rollout spans every actor's environments.
-    let mut lcfg = cfg.clone();
-    lcfg.run.n_envs = cfg.run.n_envs * args.actors;
-    let (mut learner, dims) = new_learner(&lcfg, &env)?;
-    let state = if args.resume {
-        load_checkpoint(&out, &mut learner)?
-    } else {
-        DistState {
-            next_checkpoint: cfg.run.checkpoint_every,
-            ..DistState::default()
-        }
-    };
+    let mut run = RunLoop::open(cfg, &out, args.resume, args.actors)?;
     let shared = Arc::new(Shared::default());
     let (tx, rx) = mpsc::channel();
     let (ready_tx, ready_rx) = mpsc::channel();
+    let dims = run.dims();
     let setup = IpcSetup {
         run: args.run.clone(),
         obs_dim: dims.obs_dim,
         action_dim: dims.action_dim,
-        spec: learner.policy_spec(),
-        algo: cfg.run.algo,
+        spec: run.learner().policy_spec(),
+        algo: run.cfg().run.algo,
     };
     let ipc_shared = Arc::clone(&shared);
     let ipc = std::thread::Builder::new()
@@ -182,18 +125,19 @@ pub fn run(args: &LearnerArgs) -> Result<()> {
     let result = ready
         .map_err(|e| anyhow!("learner on run '{}': {e}", args.run))
         .and_then(|()| {
+            let c = run.cfg();
             tracing::info!(
                 run = %args.run,
-                task = %cfg.run.task,
-                algo = %cfg.run.algo,
-                steps = cfg.run.steps,
-                env_steps = state.env_steps,
+                task = %c.run.task,
+                algo = %c.run.algo,
+                steps = c.run.steps,
+                env_steps = run.env_steps(),
                 resume = args.resume,
                 out = %out.display(),
                 "learner ready; waiting for actors"
             );
-            let mut trainer = Trainer::new(cfg, args, out, learner, state, rx, &shared)?;
-            trainer.run()
+            let mut transport = SharedMemory::new(args, &run, rx, &shared)?;
+            run.run(&mut transport)
         });
     // Whatever happened: tell the actors and let the iceoryx2 thread finish.
     shared.finished.store(true, Ordering::Release);
@@ -321,7 +265,7 @@ fn ipc_loop(
         }
         let finished = shared.finished.load(Ordering::Acquire);
         // Drain every queue completely, or not at all (see the flow control
-        // notes in the module `dist`).
+        // notes in the module `distributed`).
         if finished || shared.backlog.load(Ordering::Acquire) < BACKLOG {
             batch.clear();
             let d = sub.drain_into(&mut batch, usize::MAX)?;
@@ -472,26 +416,26 @@ struct Window {
     idle: Duration,
 }
 
-struct Trainer<'a> {
-    cfg: TrainConfig,
-    out: PathBuf,
-    learner: Learner,
-    eval_env: FetchEnv,
-    state: DistState,
-    metrics: MetricsCsv,
-    means: Means,
+/// The [`Transport`] of a distributed run: what the iceoryx2 thread
+/// forwards, ingested at the update-to-data ratio; weights handed back for
+/// broadcast; live stats.
+struct SharedMemory<'a> {
     rx: mpsc::Receiver<Inbound>,
     shared: &'a Shared,
     actors_expected: usize,
     broadcast_every: u64,
     stats_every: Duration,
+    next_log: Instant,
     pending: VecDeque<Transition>,
     rejects: RejectCounts,
+    /// Rejected at the transport by earlier segments of the run.
     rejected_base: u64,
     lag: Lag,
     lag_window: Lag,
     losses_window: Means,
     actors: BTreeMap<u32, ActorView>,
+    /// Training episodes and successes (all actors) at the last evaluation.
+    episodes_at_eval: [u64; 2],
     died: u64,
     since_broadcast: u64,
     started: Instant,
@@ -501,53 +445,38 @@ struct Trainer<'a> {
     last_ingest: Option<Instant>,
     ingested_here: u64,
     stop: Option<String>,
-    /// Env steps of the last checkpoint written by this process.
-    checkpointed_at: Option<u64>,
 }
 
-impl<'a> Trainer<'a> {
+impl<'a> SharedMemory<'a> {
     fn new(
-        cfg: TrainConfig,
         args: &LearnerArgs,
-        out: PathBuf,
-        learner: Learner,
-        state: DistState,
+        run: &RunLoop,
         rx: mpsc::Receiver<Inbound>,
         shared: &'a Shared,
-    ) -> Result<Trainer<'a>> {
-        let env = env_config(&cfg)?;
-        let metrics = MetricsCsv::open(
-            &out,
-            metric_columns(&cfg),
-            args.resume.then_some(state.next_eval),
-        )?;
+    ) -> Result<SharedMemory<'a>> {
         let now = Instant::now();
-        Ok(Trainer {
-            eval_env: FetchEnv::new(&env).context("build the evaluation environment")?,
-            rejected_base: state.rejected_transport,
+        let stats_every = seconds("--stats-every", args.stats_every)?;
+        Ok(SharedMemory {
+            rejected_base: run.state().rejected_transport,
             window: Window {
                 at: now,
-                env_steps: state.env_steps,
-                updates: learner.counters().updates,
+                env_steps: run.env_steps(),
+                updates: run.learner().counters().updates,
                 idle: Duration::ZERO,
             },
-            cfg,
-            out,
-            learner,
-            state,
-            metrics,
-            means: Means::default(),
             rx,
             shared,
             actors_expected: args.actors,
             broadcast_every: args.broadcast_every,
-            stats_every: seconds("--stats-every", args.stats_every)?,
+            stats_every,
+            next_log: now + stats_every,
             pending: VecDeque::new(),
             rejects: RejectCounts::default(),
             lag: Lag::default(),
             lag_window: Lag::default(),
             losses_window: Means::default(),
             actors: BTreeMap::new(),
+            episodes_at_eval: [0, 0],
             died: 0,
             since_broadcast: 0,
             started: now,
@@ -556,21 +485,7 @@ impl<'a> Trainer<'a> {
             last_ingest: None,
             ingested_here: 0,
             stop: None,
-            checkpointed_at: None,
         })
-    }
-
-    fn wall(&self) -> f64 {
-        self.state.wall_s + self.started.elapsed().as_secs_f64()
-    }
-
-    fn rejected_transport(&self) -> u64 {
-        self.rejected_base + self.rejects.total()
-    }
-
-    fn rejected(&self) -> u64 {
-        let c = self.learner.counters();
-        c.rejected_layout + c.rejected_nonfinite + self.rejected_transport()
     }
 
     fn handle(&mut self, m: Inbound) -> Result<()> {
@@ -602,9 +517,9 @@ impl<'a> Trainer<'a> {
 
     /// Takes what arrived; sleeps (counted as idle) only when there is
     /// nothing to ingest and no update due.
-    fn receive(&mut self) -> Result<()> {
+    fn receive(&mut self, run: &RunLoop) -> Result<()> {
         let gone = || anyhow!("the learner's iceoryx2 thread stopped");
-        if self.pending.is_empty() && self.learner.updates_due() == 0 {
+        if self.pending.is_empty() && run.learner().updates_due() == 0 {
             let t0 = Instant::now();
             let r = self.rx.recv_timeout(IDLE_WAIT);
             self.idle += t0.elapsed();
@@ -623,17 +538,13 @@ impl<'a> Trainer<'a> {
         }
     }
 
-    /// Off-policy: ingests until an update is owed; PPO: everything. Stops
-    /// at the next evaluation or checkpoint, so they happen at exact step
-    /// counts (as in the in-process trainer).
-    fn ingest(&mut self, total: u64) {
-        let off = !self.learner.on_policy();
-        let mut until = total.min(self.state.next_eval);
-        if self.cfg.run.checkpoint_every > 0 {
-            until = until.min(self.state.next_checkpoint);
-        }
-        while self.state.env_steps < until {
-            if off && self.learner.updates_due() > 0 {
+    /// Off-policy: ingests until an update is owed; PPO: everything; never
+    /// past `until`, so evaluations and checkpoints happen at exact step
+    /// counts.
+    fn ingest(&mut self, run: &mut RunLoop, until: u64) {
+        let off = !run.learner().on_policy();
+        while run.env_steps() < until {
+            if off && run.learner().updates_due() > 0 {
                 break;
             }
             let Some(t) = self.pending.pop_front() else {
@@ -641,29 +552,23 @@ impl<'a> Trainer<'a> {
             };
             self.shared.backlog.fetch_sub(1, Ordering::AcqRel);
             let lag = u64::from(
-                self.learner
+                run.learner()
                     .policy_version()
                     .saturating_sub(t.policy_version),
             );
-            match self.learner.ingest(&t) {
-                Ok(()) => {
-                    self.state.env_steps += 1;
-                    self.ingested_here += 1;
-                    self.lag.add(lag);
-                    self.lag_window.add(lag);
-                    let now = Instant::now();
-                    self.first_ingest.get_or_insert(now);
-                    self.last_ingest = Some(now);
-                }
-                Err(e) => {
-                    tracing::warn!(actor = t.actor, env = t.env, error = %e, "rejected transition");
-                }
+            if run.ingest(&t) {
+                self.ingested_here += 1;
+                self.lag.add(lag);
+                self.lag_window.add(lag);
+                let now = Instant::now();
+                self.first_ingest.get_or_insert(now);
+                self.last_ingest = Some(now);
             }
         }
     }
 
-    fn broadcast(&mut self) -> Result<()> {
-        let (version, w) = self.learner.publish();
+    fn broadcast(&mut self, run: &mut RunLoop) -> Result<()> {
+        let (version, w) = run.learner_mut().publish();
         *self
             .shared
             .weights
@@ -673,94 +578,44 @@ impl<'a> Trainer<'a> {
         Ok(())
     }
 
-    /// The first broadcast: real weights, or version 0 ("act at random")
-    /// while an off-policy learner warms up.
-    fn broadcast_initial(&mut self) -> Result<()> {
-        if self.learner.on_policy() || !self.learner.warming_up() {
-            return self.broadcast();
-        }
-        let w = self.learner.policy_weights();
-        *self
-            .shared
-            .weights
-            .lock()
-            .map_err(|_| anyhow!("poisoned"))? = Some((0, Arc::new(w)));
-        Ok(())
-    }
-
-    fn train(&mut self) -> Result<()> {
-        let due = self.learner.updates_due();
+    fn train(&mut self, run: &mut RunLoop) -> Result<()> {
+        let due = run.learner().updates_due();
         if due == 0 {
             return Ok(());
         }
-        let on_policy = self.learner.on_policy();
+        let on_policy = run.learner().on_policy();
         let n = if on_policy {
             due
         } else {
             due.min(UPDATE_CHUNK)
         };
-        let before = self.learner.counters().updates;
-        if let Some(mut l) = self.learner.train(n) {
-            if let (Some(p), Some(a)) = (
-                l.get("lambda_l_phys"),
-                l.get("actor_loss").or(l.get("policy_loss")),
-            ) {
-                l.push("phys_ratio", p / a.abs().max(1e-12));
-            }
-            self.means.add(&l.0);
+        let before = run.learner().counters().updates;
+        if let Some(l) = run.train(n) {
             self.losses_window.add(&l.0);
             if on_policy {
                 // A rollout was trained: the next one must come from the new policy.
-                return self.broadcast();
+                return self.broadcast(run);
             }
         }
-        self.since_broadcast += self.learner.counters().updates - before;
-        if !self.learner.warming_up() && self.since_broadcast >= self.broadcast_every {
-            self.broadcast()?;
+        self.since_broadcast += run.learner().counters().updates - before;
+        if !run.learner().warming_up() && self.since_broadcast >= self.broadcast_every {
+            self.broadcast(run)?;
         }
         Ok(())
     }
 
-    fn eval_and_log(&mut self) -> Result<()> {
-        let eval = evaluate_policy(
-            &self.learner,
-            &mut self.eval_env,
-            self.cfg.run.eval_episodes,
-        )?;
-        let at = EvalPoint {
-            env_steps: self.state.env_steps,
-            wall_s: self.wall(),
-            rejected: self.rejected(),
-            total_steps: self.cfg.run.steps,
-            train_success: None,
-        };
-        record_eval(
-            at,
-            eval,
-            &self.learner,
-            &mut self.metrics,
-            &mut self.state.summary,
-            &mut self.means,
-        )
-    }
-
-    fn checkpoint(&mut self) -> Result<()> {
-        let mut st = self.state.clone();
-        st.wall_s = self.wall();
-        st.rejected_transport = self.rejected_transport();
-        st.summary.rejected = self.rejected();
-        let dir = checkpoint::write(&self.out, &self.learner, &st)?;
-        self.checkpointed_at = Some(self.state.env_steps);
-        tracing::info!(env_steps = self.state.env_steps, dir = %dir.display(), "checkpoint");
-        Ok(())
+    fn rejected_total(&self, run: &RunLoop) -> u64 {
+        let c = run.learner().counters();
+        c.rejected_layout + c.rejected_nonfinite + self.rejected()
     }
 
     /// Live stats: the learner line, then one line per actor.
-    fn log_stats(&mut self) {
+    fn log_stats(&mut self, run: &RunLoop) {
         let now = Instant::now();
         let dt = now.duration_since(self.window.at).as_secs_f64().max(1e-9);
-        let c = self.learner.counters().clone();
-        let steps = self.state.env_steps - self.window.env_steps;
+        let c = run.learner().counters().clone();
+        let env_steps = run.env_steps();
+        let steps = env_steps - self.window.env_steps;
         let updates = c.updates - self.window.updates;
         let idle = (self.idle - self.window.idle).as_secs_f64() / dt;
         let undelivered: u64 = self.actors.values().map(|v| v.totals()[3]).sum();
@@ -769,20 +624,21 @@ impl<'a> Trainer<'a> {
             .iter()
             .map(|(k, v)| format!("{k}={v:.4}"))
             .collect();
-        let pct = 100.0 * self.state.env_steps as f64 / self.cfg.run.steps.max(1) as f64;
+        let pct = 100.0 * env_steps as f64 / run.cfg().run.steps.max(1) as f64;
         let lw = self.lag_window;
+        let rejected = self.rejected_total(run);
         tracing::info!(
             progress = format!("{pct:.0}%"),
-            env_steps = self.state.env_steps,
+            env_steps,
             env_steps_per_s = format!("{:.0}", steps as f64 / dt),
             updates = c.updates,
             updates_per_s = format!("{:.0}", updates as f64 / dt),
-            replay = self.learner.replay_len(),
+            replay = run.learner().replay_len(),
             policy_version = c.policy_version,
             lag_min = lw.min(),
             lag_mean = format!("{:.1}", lw.mean()),
             lag_max = lw.max,
-            rejected = self.rejected(),
+            rejected,
             stale_dropped = c.stale_dropped,
             undelivered,
             idle = format!("{idle:.2}"),
@@ -820,8 +676,8 @@ impl<'a> Trainer<'a> {
             *slot = Some(LearnerStats {
                 updates: c.updates,
                 transitions: c.transitions,
-                rejected_transitions: self.rejected(),
-                replay_len: self.learner.replay_len() as u64,
+                rejected_transitions: rejected,
+                replay_len: run.learner().replay_len() as u64,
                 updates_per_s: updates as f64 / dt,
                 transitions_per_s: steps as f64 / dt,
                 policy_version: u64::from(c.policy_version),
@@ -833,67 +689,76 @@ impl<'a> Trainer<'a> {
         }
         self.window = Window {
             at: now,
-            env_steps: self.state.env_steps,
+            env_steps,
             updates: c.updates,
             idle: self.idle,
         };
         self.lag_window = Lag::default();
         self.losses_window.clear();
     }
+}
 
-    fn run(&mut self) -> Result<Summary> {
-        let total = self.cfg.run.steps;
-        if self.state.env_steps == 0 {
-            self.eval_and_log()?;
-            self.state.next_eval = self.cfg.run.eval_every;
+impl Transport for SharedMemory<'_> {
+    /// The first broadcast: real weights, or version 0 ("act at random")
+    /// while an off-policy learner warms up.
+    fn start(&mut self, run: &mut RunLoop) -> Result<()> {
+        if run.learner().on_policy() || !run.learner().warming_up() {
+            return self.broadcast(run);
         }
-        self.broadcast_initial()?;
-        let mut next_log = Instant::now() + self.stats_every;
-        while self.state.env_steps < total && self.stop.is_none() {
-            self.receive()?;
-            self.ingest(total);
-            self.train()?;
-            if self.state.env_steps >= self.state.next_eval || self.state.env_steps >= total {
-                self.eval_and_log()?;
-                while self.state.next_eval <= self.state.env_steps {
-                    self.state.next_eval += self.cfg.run.eval_every;
-                }
-            }
-            let ck = self.cfg.run.checkpoint_every;
-            if ck > 0 && self.state.env_steps >= self.state.next_checkpoint {
-                while self.state.next_checkpoint <= self.state.env_steps {
-                    self.state.next_checkpoint += ck;
-                }
-                self.checkpoint()?;
-            }
-            if Instant::now() >= next_log {
-                self.log_stats();
-                next_log = Instant::now() + self.stats_every;
-            }
+        let w = run.learner().policy_weights();
+        *self
+            .shared
+            .weights
+            .lock()
+            .map_err(|_| anyhow!("poisoned"))? = Some((0, Arc::new(w)));
+        Ok(())
+    }
+
+    fn advance(&mut self, run: &mut RunLoop, until: u64) -> Result<()> {
+        self.receive(run)?;
+        self.ingest(run, until);
+        self.train(run)
+    }
+
+    fn stop_reason(&self) -> Option<String> {
+        self.stop.clone()
+    }
+
+    /// From the actors' stats records (none before the first arrives).
+    fn train_success(&mut self) -> Option<f64> {
+        let (e, s) = self.actors.values().fold((0, 0), |(e, s), v| {
+            let t = v.totals();
+            (e + t[1], s + t[2])
+        });
+        let [e0, s0] = std::mem::replace(&mut self.episodes_at_eval, [e, s]);
+        let episodes = e.saturating_sub(e0);
+        (episodes > 0).then(|| s.saturating_sub(s0) as f64 / episodes as f64)
+    }
+
+    fn rejected(&self) -> u64 {
+        self.rejected_base + self.rejects.total()
+    }
+
+    fn tick(&mut self, run: &RunLoop) {
+        if Instant::now() >= self.next_log {
+            self.log_stats(run);
+            self.next_log = Instant::now() + self.stats_every;
         }
-        if let Some(reason) = &self.stop {
-            tracing::info!(
-                env_steps = self.state.env_steps,
-                "learner stopping early: {reason}; saving a checkpoint (continue with --resume)"
-            );
-        }
-        self.log_stats();
-        let c = self.learner.counters().clone();
-        let wall = self.wall();
+    }
+
+    fn finish(&mut self, run: &RunLoop, summary: &mut Summary) {
+        self.log_stats(run);
+        let c = run.learner().counters();
         let ingest_s = match (self.first_ingest, self.last_ingest) {
             (Some(a), Some(b)) => b.duration_since(a).as_secs_f64(),
             _ => 0.0,
         };
-        let summary = &mut self.state.summary;
-        summary.env_steps = self.state.env_steps;
-        summary.updates = c.updates;
-        summary.wall_s = wall;
         summary.distributed = Some(DistSummary {
             actors: self.actors_expected,
             policy_lag_min: self.lag.min(),
             policy_lag_mean: self.lag.mean(),
             policy_lag_max: self.lag.max,
-            rejected_transport: self.rejected_base + self.rejects.total(),
+            rejected_transport: self.rejected(),
             rejected_version: self.rejects.version,
             rejected_dimension: self.rejects.dimension,
             rejected_non_finite: self.rejects.non_finite,
@@ -906,14 +771,7 @@ impl<'a> Trainer<'a> {
             } else {
                 0.0
             },
-            interrupted: self.stop.clone(),
             actor_restarts: None,
         });
-        self.state.summary.rejected = self.rejected();
-        if self.checkpointed_at != Some(self.state.env_steps) {
-            self.checkpoint()?;
-        }
-        self.state.summary.write(&self.out)?;
-        Ok(self.state.summary.clone())
     }
 }

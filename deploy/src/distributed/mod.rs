@@ -153,7 +153,7 @@ pub fn seconds(name: &str, s: f64) -> Result<Duration> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::train::inproc::{env_config, new_learner};
+    use crate::train::run_loop::{env_config, new_learner};
 
     #[test]
     fn policy_spec_matches_the_learners() {

@@ -171,6 +171,10 @@ pub struct Summary {
     pub rejected: u64,
     /// Best success seen.
     pub best_success: f64,
+    /// Why the run stopped before `run.steps` (signal, shutdown request),
+    /// if it did; `--resume` continues it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interrupted: Option<String>,
     /// Distributed runs: transport, policy lag and actor figures.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub distributed: Option<DistSummary>,
@@ -204,8 +208,6 @@ pub struct DistSummary {
     pub learner_idle_fraction: f64,
     /// Ingested transitions per second between the first and the last one.
     pub ingest_steps_per_s: f64,
-    /// Why the run stopped early (signal, shutdown request), if it did.
-    pub interrupted: Option<String>,
     /// Actor restarts by the launcher (filled in by `piper train`).
     pub actor_restarts: Option<u64>,
 }
@@ -258,7 +260,7 @@ pub const PHYSICS_COLUMNS: [&str; 13] = [
     "task_grasp",
 ];
 
-/// The tracing line of one evaluation (both trainers).
+/// The tracing line of one evaluation.
 pub fn log_eval(row: &Row, total_steps: u64, means: &Means, train_success: Option<f64>) {
     let pct = 100.0 * row.env_steps as f64 / total_steps.max(1) as f64;
     let f4 = |name: &str| means.mean(name).map(|v| format!("{v:.4}"));
@@ -279,8 +281,7 @@ pub fn log_eval(row: &Row, total_steps: u64, means: &Means, train_success: Optio
     );
 }
 
-/// The deterministic evaluation of `learner`'s current policy on `env`
-/// (both trainers).
+/// The deterministic evaluation of `learner`'s current policy on `env`.
 pub fn evaluate_policy(
     learner: &piper_learner::learner::Learner,
     env: &mut piper_actor::env::fetch::FetchEnv,
@@ -289,49 +290,4 @@ pub fn evaluate_policy(
     let mut policy =
         piper_protocol::policy::Policy::new(learner.policy_spec(), learner.policy_weights())?;
     Ok(piper_actor::eval::evaluate(env, &mut policy, episodes)?)
-}
-
-/// Where a run is when it evaluates.
-#[derive(Clone, Copy, Debug)]
-pub struct EvalPoint {
-    /// Transitions collected.
-    pub env_steps: u64,
-    /// Run wall time (s).
-    pub wall_s: f64,
-    /// Rejected transitions so far.
-    pub rejected: u64,
-    /// The run's `run.steps` (for the progress figure).
-    pub total_steps: u64,
-    /// Training-episode success since the last evaluation, if known.
-    pub train_success: Option<f64>,
-}
-
-/// Records one evaluation the same way in both trainers: the counters into
-/// `means`, a metrics.csv row, the summary, the tracing line; then clears
-/// `means` for the next interval.
-pub fn record_eval(
-    at: EvalPoint,
-    eval: EvalResult,
-    learner: &piper_learner::learner::Learner,
-    metrics: &mut MetricsCsv,
-    summary: &mut Summary,
-    means: &mut Means,
-) -> Result<()> {
-    let c = learner.counters();
-    means.add(&[
-        ("rejected", at.rejected as f32),
-        ("policy_version", c.policy_version as f32),
-    ]);
-    let row = Row {
-        env_steps: at.env_steps,
-        updates: c.updates,
-        wall_s: at.wall_s,
-        eval,
-        replay_size: learner.replay_len(),
-    };
-    metrics.write(&row, means)?;
-    summary.observe(at.env_steps, &eval);
-    log_eval(&row, at.total_steps, means, at.train_success);
-    means.clear();
-    Ok(())
 }

@@ -2,14 +2,15 @@
 //! train: by default distributed (`piper learner` and `--actors N` `piper
 //! actor` processes over iceoryx2, launched and supervised by
 //! [`crate::distributed::launcher`]), with `--inproc` in one process
-//! ([`inproc::InProcess`]).
+//! ([`inproc::InProcess`]). Both run the same [`run_loop::RunLoop`].
 
 pub mod checkpoint;
 pub mod inproc;
 pub mod metrics;
 pub mod preset;
+pub mod run_loop;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Parser;
 use piper_learner::config::{Algo, TrainConfig};
 use std::path::PathBuf;
@@ -172,12 +173,7 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         resolve(args)?
     };
-    if !args.resume && out.join("checkpoint").exists() {
-        bail!(
-            "{} already holds a run; pass --resume to continue it or choose another --out",
-            out.display()
-        );
-    }
+    run_loop::check_fresh(&out, args.resume)?;
     std::fs::create_dir_all(&out).with_context(|| format!("create {}", out.display()))?;
     let path = out.join("config.toml");
     std::fs::write(&path, cfg.to_toml()).with_context(|| format!("write {}", path.display()))?;
@@ -194,8 +190,7 @@ pub fn run(args: &Args) -> Result<()> {
         "train (in-process)"
     );
     crate::process::catch_stop_signals()?;
-    let mut run = inproc::InProcess::new(cfg, &out, args.resume)?;
-    let summary = run.run(None)?;
+    let summary = inproc::train(cfg, &out, args.resume)?;
     println!("{}", serde_json::to_string(&summary)?);
     Ok(())
 }
