@@ -18,9 +18,10 @@
 //! thread ingests a transition only when no update is owed
 //! ([`piper_learner::learner::Learner::updates_due`]). The iceoryx2 thread
 //! drains the transition queues only while fewer than [`BACKLOG`]
-//! transitions wait undigested, and then drains every queue completely
-//! (iceoryx2 serves the first connected publisher first, so partial drains
-//! would starve the other actors). Each actor's queue holds
+//! transitions wait undigested, and then drains every queue completely, in
+//! a round robin over the actors
+//! ([`piper_protocol::ipc::TransitionSubscriber::drain`]: iceoryx2 itself
+//! serves the first connected publisher that has data). Each actor's queue holds
 //! [`TRANSITION_QUEUE`] records; when it is full the actor blocks in `send`
 //! (lossless backpressure; after [`BACKPRESSURE_TIMEOUT`] it checks that the
 //! learner is alive and sends again, which covers the learner's pauses for

@@ -100,7 +100,7 @@ pub const EVENT_NOTIFIER_DEAD: usize = 12;
 /// use the same values (see the module docs).
 ///
 /// Shared memory: each transition publisher preallocates
-/// `transition_subscribers × (transition_buffer + 8) + 2` records (10 MB
+/// `transition_subscribers × (transition_buffer + 16) + 2` records (11 MB
 /// with the defaults), the weights publisher
 /// `(max_actors + max_observers) × 2 + 3` weight vectors (about 300 MB
 /// apparent for a 544k-float TQC policy with 64 actors). These are tmpfs

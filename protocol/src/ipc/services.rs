@@ -11,6 +11,10 @@ use crate::weights::WeightsHeader;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
+/// Transitions the learner holds per actor during a drain: the chunk of its
+/// round robin over the actors (see [`super::TransitionSubscriber::drain`]).
+pub(crate) const TRANSITION_BORROWS: usize = 16;
+
 /// Transitions: actors → learner, lossless (backpressure, no overflow).
 pub(crate) fn transitions(
     node: &PiperNode,
@@ -23,7 +27,7 @@ pub(crate) fn transitions(
         .max_subscribers(c.transition_subscribers)
         .max_nodes(c.max_nodes)
         .subscriber_max_buffer_size(c.transition_buffer)
-        .subscriber_max_borrowed_samples(2)
+        .subscriber_max_borrowed_samples(TRANSITION_BORROWS)
         .history_size(0)
         .enable_safe_overflow(false)
         .open_or_create()

@@ -109,6 +109,46 @@ fn transitions_round_trip_in_order_and_lossless() {
     assert_eq!(sub.drain(100, |_| {}).expect("drain").accepted, 6);
 }
 
+/// An actor that refills its queue as fast as the learner drains it (here:
+/// from inside the drain) must not starve another: iceoryx2 serves the first
+/// publisher with data, the drain's round robin serves both.
+#[test]
+fn a_fast_actor_does_not_starve_another() {
+    let run = unique_run("fair");
+    let learner = node(&run, "learner");
+    let (na, nb) = (node(&run, "actor-0"), node(&run, "actor-1"));
+    let mut sub = TransitionSubscriber::new(&learner, OBS, ACT).expect("subscriber");
+    let mut fast = TransitionPublisher::new(&na).expect("publisher");
+    let mut slow = TransitionPublisher::new(&nb).expect("publisher");
+    sub.connect().expect("connect");
+    for s in 0..4 {
+        assert_eq!(fast.send(&record(0, s)).expect("send"), 1);
+        assert_eq!(slow.send(&record(1, s)).expect("send"), 1);
+    }
+    let mut next = 4;
+    let mut order = Vec::new();
+    let d = sub
+        .drain(200, |t| {
+            order.push(t.actor);
+            if t.actor == 0 {
+                fast.send(&record(0, next)).expect("refill");
+                next += 1;
+            }
+        })
+        .expect("drain");
+    assert_eq!(d.accepted, 200);
+    let first_slow = order.iter().position(|&a| a == 1);
+    assert!(
+        first_slow.is_some_and(|i| i <= 16),
+        "the second actor waited behind {first_slow:?} records of the first"
+    );
+    assert_eq!(
+        order.iter().filter(|&&a| a == 1).count(),
+        4,
+        "all of actor 1's records"
+    );
+}
+
 #[test]
 fn invalid_transitions_are_counted_not_returned() {
     let run = unique_run("rej");

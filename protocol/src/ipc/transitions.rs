@@ -3,12 +3,13 @@
 use super::{EVENT_HELLO, IpcError, PiperNode, Svc, iox, services};
 use crate::transition::{Transition, TransitionError};
 use core::time::Duration;
-use iceoryx2::port::BackpressureAction;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::port::{BackpressureAction, ReceiveError};
 use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSub;
 use std::rc::Rc;
 use std::sync::Arc;
@@ -218,6 +219,8 @@ pub struct TransitionSubscriber {
     accepted: u64,
     rejects: RejectCounts,
     last_reject: Option<TransitionError>,
+    /// Samples held during a drain (see [`TransitionSubscriber::drain`]).
+    held: Vec<Sample<Svc, Transition, ()>>,
     _node: Rc<Node<Svc>>,
 }
 
@@ -241,6 +244,7 @@ impl TransitionSubscriber {
             accepted: 0,
             rejects: RejectCounts::default(),
             last_reject: None,
+            held: Vec::with_capacity(4),
             _node: Rc::clone(node.node()),
         })
     }
@@ -262,16 +266,26 @@ impl TransitionSubscriber {
         mut f: F,
     ) -> Result<Drained, IpcError> {
         let mut d = Drained::default();
+        // Fairness: iceoryx2's `receive` serves the first connected publisher
+        // that has data, so an actor that refills its queue as fast as this
+        // loop empties it would starve the others until their sends time out.
+        // Holding the samples taken (up to the service's
+        // `subscriber_max_borrowed_samples` per publisher) makes `receive`
+        // skip a publisher at its borrow limit; when every publisher with
+        // data is at the limit, the held samples are released and the
+        // round starts again: a round robin in chunks of that size.
         while d.total() < limit {
-            let Some(sample) = self
-                .subscriber
-                .receive()
-                .map_err(iox("transition receive"))?
-            else {
-                break;
+            let sample = match self.subscriber.receive() {
+                Ok(Some(sample)) => sample,
+                Ok(None) => break,
+                Err(ReceiveError::ExceedsMaxBorrows) => {
+                    self.held.clear();
+                    continue;
+                }
+                Err(e) => return Err(iox("transition receive")(e)),
             };
             let t: Transition = *sample.payload();
-            drop(sample);
+            self.held.push(sample);
             match t.validate(self.obs_dim, self.action_dim) {
                 Ok(()) => {
                     d.accepted += 1;
@@ -287,6 +301,7 @@ impl TransitionSubscriber {
                 }
             }
         }
+        self.held.clear();
         self.accepted += d.accepted as u64;
         Ok(d)
     }
