@@ -14,7 +14,7 @@
 //!   its mean velocity over the step (the annotation's q̇_t and q̈_obs).
 
 use crate::env::annotate::Annotation;
-use crate::env::fetch::{EnvConfig, EnvError, FetchEnv, Observation, ResetOverrides};
+use crate::env::fetch::{EnvConfig, EnvError, FetchEnv, Observation, ResetOverrides, StepOutcome};
 use crate::env::reward::goal_distance;
 use crate::env::vec_env::episode_seed;
 use crate::worker::WorkerError;
@@ -121,11 +121,38 @@ fn grip_position(obs: &Observation) -> [f64; 3] {
     [obs.observation[0], obs.observation[1], obs.observation[2]]
 }
 
-/// Runs `episodes` deterministic episodes of `policy` on `env`.
+/// Sees an evaluation as it runs (e.g. to record the episodes); every
+/// method defaults to doing nothing.
+pub trait EvalObserver {
+    /// Episode `episode` (seed `seed`) starts; `env` is just reset to `obs`.
+    fn reset(&mut self, _episode: usize, _seed: u64, _env: &FetchEnv, _obs: &Observation) {}
+
+    /// A step of episode `episode`: the executed (clipped) `action` and its
+    /// outcome; `env` is at the state after it.
+    fn step(&mut self, _episode: usize, _action: &[f64], _out: &StepOutcome, _env: &FetchEnv) {}
+}
+
+/// The observer that observes nothing.
+impl EvalObserver for () {}
+
+/// Runs `episodes` deterministic episodes of `policy` on `env`, on the
+/// training's evaluation seeds ([`EVAL_SEED`]).
 pub fn evaluate(
     env: &mut FetchEnv,
     policy: &mut Policy,
     episodes: usize,
+) -> Result<EvalResult, WorkerError> {
+    evaluate_observed(env, policy, episodes, EVAL_SEED, &mut ())
+}
+
+/// [`evaluate`] with episode k seeded by `episode_seed(seed, 0, k)` and
+/// every reset and step shown to `observer`.
+pub fn evaluate_observed(
+    env: &mut FetchEnv,
+    policy: &mut Policy,
+    episodes: usize,
+    seed: u64,
+    observer: &mut dyn EvalObserver,
 ) -> Result<EvalResult, WorkerError> {
     let a = env.action_dim();
     let (mut obs32, mut input, mut act32) = (Vec::new(), Vec::new(), vec![0.0f32; a]);
@@ -136,10 +163,9 @@ pub fn evaluate(
         ..EvalResult::default()
     };
     for k in 0..episodes {
-        let mut obs = env.reset(
-            episode_seed(EVAL_SEED, 0, k as u64),
-            &ResetOverrides::default(),
-        )?;
+        let ep_seed = episode_seed(seed, 0, k as u64);
+        let mut obs = env.reset(ep_seed, &ResetOverrides::default())?;
+        observer.reset(k, ep_seed, env, &obs);
         let mut motion = Motion::new(grip_position(&obs));
         loop {
             obs32.clear();
@@ -151,6 +177,7 @@ pub fn evaluate(
             }
             let out = env.step(&action)?;
             motion.step(&action, grip_position(&out.obs), env.annotation(), dt);
+            observer.step(k, &action, &out, env);
             r.mean_return += out.reward;
             if out.truncated || out.terminated {
                 r.success_rate += f64::from(u8::from(out.is_success));

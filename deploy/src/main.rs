@@ -3,6 +3,7 @@
 mod bench;
 mod distributed;
 mod env_cmd;
+mod eval_cmd;
 mod oracle_cmd;
 mod process;
 mod reproduce;
@@ -42,6 +43,10 @@ enum Command {
     /// Train an agent (writes config.toml, metrics.csv, summary.json and
     /// checkpoints into the run directory).
     Train(train::Args),
+    /// Evaluate a trained run's policy deterministically (success, final
+    /// distance, smoothness, jerk, energy); `--record` writes the episodes
+    /// for `piper view`.
+    Eval(eval_cmd::Args),
     /// The paper's Tables 2 and 3: run the matrix of seeds, variants and
     /// tasks (resumable), then write report.md, results.json and plots.
     Reproduce(reproduce::Args),
@@ -65,6 +70,7 @@ fn main() -> ExitCode {
         Command::Env(args) => env_cmd::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Train(args) => train::run(&args),
+        Command::Eval(args) => eval_cmd::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Learner(args) => distributed::learner::run(&args),
         Command::Actor(args) => distributed::actor::run(&args),

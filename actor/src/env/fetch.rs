@@ -103,6 +103,19 @@ pub struct StepOutcome {
     pub is_success: bool,
 }
 
+/// A body's world pose at the environment's current state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyPose<'a> {
+    /// The body's name in the task's model (e.g. `robot0:elbow_flex_link`).
+    pub name: &'a str,
+    /// Index in [`FetchEnv::model`]'s bodies.
+    pub index: usize,
+    /// Position of the body frame (m, world).
+    pub pos: [f64; 3],
+    /// Orientation of the body frame, quaternion `[w, x, y, z]` (world).
+    pub quat: [f64; 4],
+}
+
 /// Errors of building or driving an environment.
 #[derive(Debug, thiserror::Error)]
 pub enum EnvError {
@@ -319,6 +332,30 @@ impl FetchEnv {
     /// The current observation.
     pub fn observation(&self) -> &Observation {
         &self.obs
+    }
+
+    /// The world poses of the model's named bodies (robot links, table,
+    /// object; not the world body) at the current state: after a reset, s_0;
+    /// after a step, the state it reached. The oracle's forward kinematics
+    /// of the reduced model, the same that gives the observation.
+    pub fn body_poses(&self) -> impl Iterator<Item = BodyPose<'_>> {
+        let model = &self.locked.model;
+        model
+            .bodies
+            .iter()
+            .enumerate()
+            .skip(1)
+            .filter_map(move |(i, b)| {
+                let name = b.name.as_deref()?;
+                let p = &self.data.xpos[i];
+                let q = &self.data.xquat[i];
+                Some(BodyPose {
+                    name,
+                    index: i,
+                    pos: [p.x, p.y, p.z],
+                    quat: [q.w, q.i, q.j, q.k],
+                })
+            })
     }
 
     /// Whether the current state is a success.
