@@ -59,7 +59,9 @@ pub struct Recording {
     pub checkpoint: String,
     /// Env steps the checkpoint was trained for, if its trainer.json says.
     pub env_steps: Option<u64>,
-    /// The evaluation seed.
+    /// The evaluation seed (a decimal string: seeds are u64s, and
+    /// JavaScript's numbers hold integers exactly only up to 2⁵³).
+    #[serde(serialize_with = "decimal")]
     pub seed: u64,
     /// Control period (s).
     pub dt: f64,
@@ -96,7 +98,8 @@ pub struct TableBox {
 pub struct Episode {
     /// Episode index k.
     pub index: usize,
-    /// Its reset seed.
+    /// Its reset seed (a decimal string).
+    #[serde(serialize_with = "decimal")]
     pub seed: u64,
     /// The state after the reset.
     pub initial: Frame,
@@ -129,6 +132,11 @@ pub struct Frame {
     pub reward: Option<f64>,
     /// Whether this state is a success.
     pub is_success: bool,
+}
+
+/// A u64 as a decimal string.
+fn decimal<S: serde::Serializer>(v: &u64, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(v)
 }
 
 /// Micrometre resolution: shorter JSON, far below anything the viewer shows.

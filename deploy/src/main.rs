@@ -8,6 +8,7 @@ mod oracle_cmd;
 mod process;
 mod reproduce;
 mod train;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -47,6 +48,8 @@ enum Command {
     /// distance, smoothness, jerk, energy); `--record` writes the episodes
     /// for `piper view`.
     Eval(eval_cmd::Args),
+    /// Write a self-contained HTML page playing a `piper eval --record` file.
+    View(view::Args),
     /// The paper's Tables 2 and 3: run the matrix of seeds, variants and
     /// tasks (resumable), then write report.md, results.json and plots.
     Reproduce(reproduce::Args),
@@ -71,6 +74,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(&args),
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval_cmd::run(&args),
+        Command::View(args) => view::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Learner(args) => distributed::learner::run(&args),
         Command::Actor(args) => distributed::actor::run(&args),
