@@ -6,7 +6,7 @@
 //! `piper view`.
 
 use crate::train::checkpoint;
-use crate::train::run_loop::{RunState, env_config, new_learner};
+use crate::train::run_loop::{RunState, env_config};
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use piper_actor::env::fetch::{FetchEnv, Observation, StepOutcome};
@@ -299,17 +299,29 @@ pub fn run(args: &Args) -> Result<()> {
         )
     })?;
     let dir = checkpoint_dir(args)?;
-    let (mut learner, _) = new_learner(&cfg, &env_cfg)?;
-    learner
-        .load(&dir)
-        .with_context(|| format!("load the checkpoint {}", dir.display()))?;
+    // The policy as the actors run it (`policy.f32`, the flat weights with
+    // the observation normaliser), without loading the replay buffer.
+    let spec = crate::distributed::policy_spec(&cfg, crate::distributed::env_dims(&env_cfg)?);
+    let path = dir.join("policy.f32");
+    let bytes = std::fs::read(&path).with_context(|| format!("read {}", path.display()))?;
+    if bytes.len() != 4 * spec.flat_len() {
+        bail!(
+            "{}: {} bytes, the configuration's policy has {} f32 values",
+            path.display(),
+            bytes.len(),
+            spec.flat_len()
+        );
+    }
+    let weights: Vec<f32> = bytes
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
     // The env steps the checkpoint was trained for (informative only).
     let env_steps = std::fs::read_to_string(dir.join("trainer.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<RunState>(&t).ok())
         .map(|s| s.env_steps);
-    let mut policy = Policy::new(learner.policy_spec(), learner.policy_weights())
-        .context("build the policy from the checkpoint")?;
+    let mut policy = Policy::new(spec, weights).context("build the policy from the checkpoint")?;
     let mut env = eval_env(&env_cfg).context("build the evaluation environment")?;
     let (idx, names, arm, fingers) = robot_bodies(&env);
     let mut recorder = Recorder {
