@@ -170,3 +170,11 @@ def test_the_annotation_closes_the_step():
         assert a["A"].shape == (9, 4) and a["grip_jacobian"].shape == (3, 9)
         assert not free[7:].any(), "Reach blocks the fingers"
     assert worst < 0.05, worst
+
+
+def test_gymnasium_make_vec_uses_the_native_vector_env():
+    vec = gym.make_vec("piper/FetchPush-v4", num_envs=3, vectorization_mode="vector_entry_point")
+    assert isinstance(vec, PiperFetchVectorEnv) and vec.num_envs == 3
+    obs, _ = vec.reset(seed=1)
+    single, _ = PiperFetchEnv("FetchPush-v4").reset(seed=2)
+    np.testing.assert_array_equal(obs["observation"][1], single["observation"])
