@@ -13,6 +13,7 @@ use piper_actor::env::fetch::{FetchEnv, Observation, StepOutcome};
 use piper_actor::eval::{EVAL_SEED, EvalObserver, EvalResult, eval_env, evaluate_observed};
 use piper_learner::config::TrainConfig;
 use piper_oracle::model::GeomShape;
+use piper_protocol::fetch::{object_obs, reach_obs};
 use piper_protocol::policy::Policy;
 use serde::Serialize;
 use std::io::Write;
@@ -152,14 +153,17 @@ struct Recorder {
     episodes: Vec<Episode>,
 }
 
+// Reach and the object tasks keep the grip position at the same place.
+const _: () = assert!(object_obs::GRIP_POS.start == reach_obs::GRIP_POS.start);
+
 impl Recorder {
     fn frame(&self, env: &FetchEnv, obs: &Observation, t: usize) -> Frame {
         let mut f = Frame {
             t,
-            grip: std::array::from_fn(|i| round(obs.observation[i])),
-            object: self
-                .has_object
-                .then(|| std::array::from_fn(|i| round(obs.observation[3 + i]))),
+            grip: std::array::from_fn(|i| round(obs.observation[object_obs::GRIP_POS.start + i])),
+            object: self.has_object.then(|| {
+                std::array::from_fn(|i| round(obs.observation[object_obs::OBJECT_POS.start + i]))
+            }),
             goal: obs.desired_goal.map(round),
             is_success: env.is_success(),
             ..Frame::default()
@@ -256,16 +260,8 @@ fn read_config(run: &Path) -> Result<TrainConfig> {
             run.display()
         );
     }
-    let path = run.join("config.toml");
-    let text = std::fs::read_to_string(&path).with_context(|| {
-        format!(
-            "read {} (is {} a run directory?)",
-            path.display(),
-            run.display()
-        )
-    })?;
-    // The error names the file.
-    Ok(TrainConfig::from_toml(&text, &path.display().to_string())?)
+    crate::distributed::read_config(&run.join("config.toml"))
+        .with_context(|| format!("is {} a run directory?", run.display()))
 }
 
 /// The checkpoint to evaluate: `--checkpoint`, else the run's.

@@ -29,6 +29,22 @@ def _episode_seed(rng: np.random.Generator) -> int:
     return int(rng.integers(0, _SEED_BOUND))
 
 
+def _obs_dict(o, ag, dg):
+    return {"observation": o, "achieved_goal": ag, "desired_goal": dg}
+
+
+def _compute_reward(achieved_goal, desired_goal, reward_type, distance_threshold):
+    """The reward of goal pairs: arrays (..., 3) give an array (...,); a pair gives a float."""
+    ag = np.asarray(achieved_goal, dtype=np.float64)
+    dg = np.asarray(desired_goal, dtype=np.float64)
+    if ag.shape != dg.shape or ag.shape[-1:] != (3,):
+        raise ValueError(f"compute_reward: shapes {ag.shape} and {dg.shape} are not (..., 3) alike")
+    r = _native.compute_reward(
+        np.ascontiguousarray(ag.reshape(-1, 3)), np.ascontiguousarray(dg.reshape(-1, 3)),
+        reward_type, distance_threshold)
+    return r.reshape(ag.shape[:-1]) if ag.ndim > 1 else float(r[0])
+
+
 def _reset_overrides(options):
     options = dict(options or {})
     goal, obj = options.pop("goal", None), options.pop("object", None)
@@ -65,15 +81,12 @@ class PiperFetchEnv(gymnasium.Env):
         self.observation_space, self.action_space = _spaces(self._core)
         self.dt = self._core.dt
 
-    def _obs(self, o, ag, dg):
-        return {"observation": o, "achieved_goal": ag, "desired_goal": dg}
-
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         episode = seed if seed is not None else _episode_seed(self.np_random)
         goal, obj = _reset_overrides(options)
         o, ag, dg = self._core.reset(int(episode), goal, obj)
-        return self._obs(o, ag, dg), {}
+        return _obs_dict(o, ag, dg), {}
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float64)
@@ -83,18 +96,11 @@ class PiperFetchEnv(gymnasium.Env):
         info = {"is_success": np.float32(success)}
         if self.annotate:
             info["annotation"] = self._core.annotation()
-        return self._obs(o, ag, dg), float(reward), bool(terminated), bool(truncated), info
+        return _obs_dict(o, ag, dg), float(reward), bool(terminated), bool(truncated), info
 
     def compute_reward(self, achieved_goal, desired_goal, info=None):
         """The reward of goal pairs: arrays (..., 3) give an array (...,); a pair gives a float."""
-        ag = np.asarray(achieved_goal, dtype=np.float64)
-        dg = np.asarray(desired_goal, dtype=np.float64)
-        if ag.shape != dg.shape or ag.shape[-1:] != (3,):
-            raise ValueError(f"compute_reward: shapes {ag.shape} and {dg.shape} are not (..., 3) alike")
-        r = _native.compute_reward(
-            np.ascontiguousarray(ag.reshape(-1, 3)), np.ascontiguousarray(dg.reshape(-1, 3)),
-            self.reward_type, self.distance_threshold)
-        return r.reshape(ag.shape[:-1]) if ag.ndim > 1 else float(r[0])
+        return _compute_reward(achieved_goal, desired_goal, self.reward_type, self.distance_threshold)
 
     def compute_terminated(self, achieved_goal, desired_goal, info=None):
         """Fetch episodes never terminate (they end by the time limit)."""
@@ -133,9 +139,6 @@ class PiperFetchVectorEnv(VectorEnv):
         self._rngs = None
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
 
-    def _obs(self, o, ag, dg):
-        return {"observation": o, "achieved_goal": ag, "desired_goal": dg}
-
     def reset(self, *, seed=None, options=None):
         if options:
             raise ValueError("reset options are not supported by the vector environment")
@@ -153,7 +156,7 @@ class PiperFetchVectorEnv(VectorEnv):
         episodes = [s if s is not None else _episode_seed(r) for s, r in zip(seeds, self._rngs)]
         o, ag, dg = self._core.reset([int(e) for e in episodes])
         self._autoreset[:] = False
-        return self._obs(o, ag, dg), {}
+        return _obs_dict(o, ag, dg), {}
 
     def step(self, actions):
         a = np.asarray(actions, dtype=np.float64)
@@ -169,11 +172,11 @@ class PiperFetchVectorEnv(VectorEnv):
             np.ascontiguousarray(a), (~done).tolist())
         self._autoreset = terminated | truncated
         info = {"is_success": success.astype(np.float32), "_is_success": np.ones(self.num_envs, dtype=bool)}
-        return self._obs(o, ag, dg), reward, terminated, truncated, info
+        return _obs_dict(o, ag, dg), reward, terminated, truncated, info
 
     def compute_reward(self, achieved_goal, desired_goal, info=None):
         """As :meth:`PiperFetchEnv.compute_reward`."""
-        return PiperFetchEnv.compute_reward(self, achieved_goal, desired_goal, info)
+        return _compute_reward(achieved_goal, desired_goal, self.reward_type, self.distance_threshold)
 
 
 def make_vec(env_id: str, num_envs: int, **kwargs) -> PiperFetchVectorEnv:

@@ -11,7 +11,7 @@
 //! - [`compute_reward`]: the tasks' reward over a batch of goal pairs (what
 //!   HER calls on relabelled minibatches).
 
-use numpy::ndarray::{Array1, Array2, ArrayView2};
+use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use piper_actor::env::control::ControlMode;
 use piper_actor::env::fetch::{EnvConfig, EnvError, FetchEnv, Observation, Preset, ResetOverrides};
@@ -37,11 +37,8 @@ fn config(task: &str, reward: Option<&str>, control: &str, preset: &str) -> PyRe
     let mut task: TaskId = task
         .parse()
         .map_err(|_| value_error(format!("unknown task '{task}' (e.g. FetchPush-v4)")))?;
-    match reward {
-        None => {}
-        Some("sparse") => task.reward = RewardType::Sparse,
-        Some("dense") => task.reward = RewardType::Dense,
-        Some(r) => return Err(value_error(format!("reward: '{r}' is not sparse or dense"))),
+    if let Some(r) = reward {
+        task.reward = r.parse().map_err(value_error)?;
     }
     let control: ControlMode = control.parse().map_err(value_error)?;
     let preset: Preset = preset.parse().map_err(value_error)?;
@@ -125,10 +122,7 @@ impl Env {
     /// `"sparse"` or `"dense"`.
     #[getter]
     fn reward_type(&self) -> &'static str {
-        match self.env.params().reward_type {
-            RewardType::Sparse => "sparse",
-            RewardType::Dense => "dense",
-        }
+        self.env.params().reward_type.name()
     }
 
     /// Control period (s).
@@ -389,27 +383,32 @@ impl VecEnv {
     )> {
         let n = self.envs.len();
         let dim = self.envs[0].action_dim();
-        let a: ArrayView2<f64> = actions.as_array();
-        if a.dim() != (n, dim) {
+        let shape = actions.as_array().shape().to_vec();
+        if shape != [n, dim] {
             return Err(value_error(format!(
-                "actions: expected shape ({n}, {dim}), got {:?}",
-                a.shape()
+                "actions: expected shape ({n}, {dim}), got {shape:?}"
             )));
         }
-        if let Some(((i, j), x)) = a.indexed_iter().find(|(_, x)| !x.is_finite()) {
-            return Err(value_error(format!("actions[{i}, {j}] is {x}")));
+        let flat = actions
+            .as_slice()
+            .map_err(|_| value_error("actions: not a C-contiguous array"))?;
+        if let Some((k, x)) = flat.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(value_error(format!(
+                "actions[{}, {}] is {x}",
+                k / dim,
+                k % dim
+            )));
         }
         if mask.as_ref().is_some_and(|m| m.len() != n) {
             return Err(value_error(format!("step: expected {n} mask entries")));
         }
-        let rows: Vec<Vec<f64>> = a.rows().into_iter().map(|r| r.to_vec()).collect();
         let threads = self.threads;
         let envs = &mut self.envs;
         let steps = py
             .detach(|| {
                 for_each_env(envs, threads, |i, e| {
                     if mask.as_ref().is_none_or(|m| m[i]) {
-                        e.step(&rows[i]).map(Some)
+                        e.step(&flat[i * dim..(i + 1) * dim]).map(Some)
                     } else {
                         Ok(None)
                     }
@@ -463,15 +462,7 @@ fn compute_reward<'py>(
             d.shape()
         )));
     }
-    let reward = match reward_type {
-        "sparse" => RewardType::Sparse,
-        "dense" => RewardType::Dense,
-        r => {
-            return Err(value_error(format!(
-                "reward_type: '{r}' is not sparse or dense"
-            )));
-        }
-    };
+    let reward: RewardType = reward_type.parse().map_err(value_error)?;
     let out: Array1<f32> = a
         .rows()
         .into_iter()

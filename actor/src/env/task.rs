@@ -45,6 +45,28 @@ pub enum RewardType {
     Dense,
 }
 
+impl RewardType {
+    /// `"sparse"` or `"dense"` (Gymnasium-Robotics' `reward_type`).
+    pub fn name(self) -> &'static str {
+        match self {
+            RewardType::Sparse => "sparse",
+            RewardType::Dense => "dense",
+        }
+    }
+}
+
+impl FromStr for RewardType {
+    type Err = String;
+
+    /// `"sparse"` or `"dense"`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        [RewardType::Sparse, RewardType::Dense]
+            .into_iter()
+            .find(|r| r.name() == s)
+            .ok_or_else(|| format!("reward type '{s}' is not sparse or dense"))
+    }
+}
+
 /// A registered environment id, e.g. `FetchPush-v4` or `FetchPushDense-v4`.
 ///
 /// Parse with [`str::parse`]; [`fmt::Display`] prints the canonical id, so

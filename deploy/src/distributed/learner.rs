@@ -604,11 +604,6 @@ impl<'a> SharedMemory<'a> {
         Ok(())
     }
 
-    fn rejected_total(&self, run: &RunLoop) -> u64 {
-        let c = run.learner().counters();
-        c.rejected_layout + c.rejected_nonfinite + self.rejected()
-    }
-
     /// Live stats: the learner line, then one line per actor.
     fn log_stats(&mut self, run: &RunLoop) {
         let now = Instant::now();
@@ -626,7 +621,7 @@ impl<'a> SharedMemory<'a> {
             .collect();
         let pct = 100.0 * env_steps as f64 / run.cfg().run.steps.max(1) as f64;
         let lw = self.lag_window;
-        let rejected = self.rejected_total(run);
+        let rejected = run.rejected(&*self);
         tracing::info!(
             progress = format!("{pct:.0}%"),
             env_steps,

@@ -299,7 +299,9 @@ impl RunLoop {
         Some(l)
     }
 
-    fn rejected(&self, t: &dyn Transport) -> u64 {
+    /// Transitions rejected so far: by the learner (layout, non-finite) and
+    /// by the transport `t`.
+    pub fn rejected(&self, t: &dyn Transport) -> u64 {
         let c = self.learner.counters();
         c.rejected_layout + c.rejected_nonfinite + t.rejected()
     }
