@@ -136,6 +136,12 @@ pub struct OffPolicyConfig {
     /// Clip TD targets to `[−1/(1−γ), 0]`, the range of the sparse Fetch
     /// return (Plappert et al. 2018); sparse tasks only, off by default (SB3).
     pub clip_target: bool,
+    /// Share of each minibatch drawn from episodes in proportion to the
+    /// energy they put into the object (energy-based prioritisation, Zhao &
+    /// Tresp 2018; `learner/src/replay/energy.rs`); 0 = uniform (SB3).
+    pub energy_share: f32,
+    /// Clip of each step's energy gain in that score (J/kg; the paper's 0.5).
+    pub energy_clip: f32,
 }
 
 impl Default for OffPolicyConfig {
@@ -151,6 +157,8 @@ impl Default for OffPolicyConfig {
             random_eps: 0.0,
             demo_share: 0.0,
             clip_target: false,
+            energy_share: 0.0,
+            energy_clip: 0.5,
         }
     }
 }
@@ -254,6 +262,12 @@ impl TrainConfig {
         }
         if !(0.0..=1.0).contains(&self.off_policy.demo_share) {
             return bad("off_policy.demo_share", "must be in [0, 1]");
+        }
+        if !(0.0..=1.0).contains(&self.off_policy.energy_share) {
+            return bad("off_policy.energy_share", "must be in [0, 1]");
+        }
+        if !(self.off_policy.energy_clip > 0.0 && self.off_policy.energy_clip.is_finite()) {
+            return bad("off_policy.energy_clip", "must be positive");
         }
         if self.off_policy.clip_target && self.run.task.ends_with("Dense-v4") {
             return bad(

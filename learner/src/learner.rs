@@ -155,6 +155,8 @@ impl Learner {
                     capacity: replay_capacity,
                     max_len: dims.max_episode_steps,
                     her_k,
+                    energy_share: f64::from(cfg.off_policy.energy_share),
+                    energy_clip: f64::from(cfg.off_policy.energy_clip),
                 },
                 reward,
             ),

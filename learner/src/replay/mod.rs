@@ -9,8 +9,15 @@
 //! uniformly drawn step j ∈ [t, T) of the same episode, and the reward is
 //! recomputed by the environment's batched reward function — what
 //! Stable-Baselines3's `HerReplayBuffer` does.
+//!
+//! Optionally a share of each minibatch comes from episodes drawn in
+//! proportion to the energy they put into the object ([`energy`]); the rest
+//! is uniform.
+
+pub mod energy;
 
 use crate::batch::Row;
+use energy::{SumTree, trajectory_energy};
 use piper_protocol::transition::{GOAL, Transition, bytes};
 use rand::{Rng, RngExt};
 use std::collections::HashMap;
@@ -31,6 +38,24 @@ pub struct ReplayConfig {
     pub max_len: usize,
     /// HER relabelling ratio k (0 disables HER).
     pub her_k: usize,
+    /// Share of each minibatch drawn from episodes in proportion to their
+    /// trajectory energy ([`energy`]); 0 = uniform (SB3).
+    pub energy_share: f64,
+    /// Clip of each step's energy gain (J/kg).
+    pub energy_clip: f64,
+}
+
+impl ReplayConfig {
+    /// A uniform buffer (no energy prioritisation).
+    pub fn uniform(capacity: usize, max_len: usize, her_k: usize) -> ReplayConfig {
+        ReplayConfig {
+            capacity,
+            max_len,
+            her_k,
+            energy_share: 0.0,
+            energy_clip: 0.5,
+        }
+    }
 }
 
 /// A sampled batch: which stored transitions, the goal each is trained
@@ -84,6 +109,8 @@ pub struct Replay {
     stored: usize,
     /// Episode slots written at least once.
     filled: usize,
+    /// Trajectory energy of each episode slot.
+    energy: SumTree,
     reward: Box<RewardFn>,
 }
 
@@ -98,6 +125,7 @@ impl Replay {
             open: HashMap::new(),
             stored: 0,
             filled: 0,
+            energy: SumTree::new(episodes),
             config,
             reward,
         }
@@ -154,6 +182,8 @@ impl Replay {
         self.slots[base..base + ep.len()].copy_from_slice(ep);
         self.stored = self.stored - self.lengths[slot] + ep.len();
         self.lengths[slot] = ep.len();
+        self.energy
+            .set(slot, trajectory_energy(ep, self.config.energy_clip));
         self.head = (self.head + 1) % self.lengths.len();
         self.filled = (self.filled + 1).min(self.lengths.len());
     }
@@ -223,14 +253,25 @@ impl Replay {
                 open.insert((f.actor, f.env), ep);
             }
         }
+        let mut energy = SumTree::new(episodes);
+        for (e, &l) in lengths.iter().enumerate().take(filled) {
+            energy.set(
+                e,
+                trajectory_energy(&slots[e * m..e * m + l], self.config.energy_clip),
+            );
+        }
         self.slots = slots;
         self.lengths = lengths;
+        self.energy = energy;
         (self.head, self.stored, self.filled, self.open) = (head, stored, filled, open);
         Ok(())
     }
 
-    /// Samples `n` transitions uniformly (over stored transitions), relabelling
-    /// goals with HER 'future'. Empty if nothing is stored.
+    /// Samples `n` transitions, relabelling goals with HER 'future'. Each is
+    /// drawn uniformly over stored transitions, or, with probability
+    /// `energy_share` (while some episode has energy), from an episode drawn
+    /// in proportion to its trajectory energy, at a uniform step of it.
+    /// Empty if nothing is stored.
     pub fn sample(&self, n: usize, rng: &mut impl Rng, out: &mut Batch) {
         out.slots.clear();
         out.goals.clear();
@@ -253,14 +294,26 @@ impl Replay {
         let filled = self.filled;
         let future = &mut out.achieved_from;
         future.clear();
+        let energy_total = self.energy.total();
+        let energy_share = if energy_total > 0.0 {
+            self.config.energy_share
+        } else {
+            0.0
+        };
         while out.slots.len() < n {
-            // Uniform over transitions: draw a slot position, reject empty ones.
-            let e = rng.random_range(0..filled);
+            let (e, t) = if energy_share > 0.0 && rng.random::<f64>() < energy_share {
+                let e = self.energy.find(rng.random::<f64>() * energy_total);
+                (e, rng.random_range(0..self.lengths[e]))
+            } else {
+                // Uniform over transitions: draw a slot position, reject empty ones.
+                let e = rng.random_range(0..filled);
+                let t = rng.random_range(0..m);
+                if t >= self.lengths[e] {
+                    continue;
+                }
+                (e, t)
+            };
             let len = self.lengths[e];
-            let t = rng.random_range(0..m);
-            if t >= len {
-                continue;
-            }
             let relabel = rng.random::<f64>() < p_future;
             let goal_slot = relabel.then(|| e * m + rng.random_range(t..len));
             prefetch(&self.slots[e * m + t]);
@@ -371,11 +424,7 @@ mod tests {
     #[test]
     fn an_interrupted_episode_is_dropped_even_under_the_same_number() {
         let mut r = Replay::new(
-            ReplayConfig {
-                capacity: 500,
-                max_len: 50,
-                her_k: 0,
-            },
+            ReplayConfig::uniform(500, 50, 0),
             Box::new(sparse),
         );
         // 20 steps of episode 3, then a restarted actor begins episode 3 again.
@@ -397,11 +446,7 @@ mod tests {
 
     #[test]
     fn save_and_load_restore_the_exact_buffer() {
-        let cfg = ReplayConfig {
-            capacity: 150,
-            max_len: 50,
-            her_k: 4,
-        };
+        let cfg = ReplayConfig::uniform(150, 50, 4);
         let mut r = Replay::new(cfg, Box::new(sparse));
         // 4 episodes into 3 slots (wraps), plus half an open episode.
         for ep in 0..4 {
@@ -442,11 +487,7 @@ mod tests {
     #[test]
     fn her_future_relabels_within_the_episode_and_recomputes_rewards() {
         let mut r = Replay::new(
-            ReplayConfig {
-                capacity: 1000,
-                max_len: 50,
-                her_k: 4,
-            },
+            ReplayConfig::uniform(1000, 50, 4),
             Box::new(sparse),
         );
         for ep in 0..5 {
@@ -485,11 +526,7 @@ mod tests {
     #[test]
     fn only_whole_episodes_are_sampled_and_memory_is_bounded() {
         let mut r = Replay::new(
-            ReplayConfig {
-                capacity: 100,
-                max_len: 50,
-                her_k: 0,
-            },
+            ReplayConfig::uniform(100, 50, 0),
             Box::new(sparse),
         );
         for t in episode(0, 0, 50).into_iter().take(30) {
@@ -514,5 +551,60 @@ mod tests {
             r.rows(&b).all(|row| row.t.episode >= 4),
             "only the newest two episodes remain"
         );
+    }
+
+    #[test]
+    fn energy_share_draws_that_share_from_episodes_that_moved_the_object() {
+        let cfg = ReplayConfig {
+            energy_share: 0.5,
+            ..ReplayConfig::uniform(1000, 50, 4)
+        };
+        let mut r = Replay::new(cfg, Box::new(sparse));
+        // 20 episodes; the object rests in all but episode 7, where it is
+        // set moving at 1 cm per step (an energy of ½ (0.01/0.04)² J/kg).
+        for ep in 0..20 {
+            let mut steps = episode(1, ep, 50);
+            for (t, tr) in steps.iter_mut().enumerate() {
+                let x = |k: usize| if ep == 7 { 0.01 * k as f32 } else { 0.0 };
+                tr.achieved_goal = [x(t), 0.0, 0.0];
+                tr.next_achieved_goal = [x(t + 1), 0.0, 0.0];
+            }
+            for t in steps {
+                r.push(t);
+            }
+        }
+        let mut b = Batch::default();
+        r.sample(20_000, &mut rand_pcg::Pcg64::seed_from_u64(2), &mut b);
+        let moved = r.rows(&b).filter(|row| row.t.episode == 7).count();
+        // Half the rows come from the one moving episode, plus its 1/20 of the rest.
+        let expect = 0.5 + 0.5 / 20.0;
+        let got = moved as f64 / 20_000.0;
+        assert!((got - expect).abs() < 0.01, "{got} vs {expect}");
+        // Steps of the drawn episode are uniform: both halves are sampled.
+        assert!(r.rows(&b).any(|row| row.t.episode == 7 && row.t.step < 25));
+        assert!(r.rows(&b).any(|row| row.t.episode == 7 && row.t.step >= 25));
+        // The scores are rebuilt on load: the same draws from a reloaded buffer.
+        let dir = std::env::temp_dir().join(format!("piper-replay-e-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("tmp");
+        let path = dir.join("replay.bin");
+        r.save(&path).expect("save");
+        let mut back = Replay::new(cfg, Box::new(sparse));
+        back.load(&path).expect("load");
+        let mut b2 = Batch::default();
+        back.sample(20_000, &mut rand_pcg::Pcg64::seed_from_u64(2), &mut b2);
+        assert_eq!(b.slots, b2.slots);
+        let _ = std::fs::remove_dir_all(&dir);
+        // With no energy anywhere the draw is uniform, whatever the share.
+        let mut still = Replay::new(cfg, Box::new(sparse));
+        for ep in 0..4 {
+            for mut t in episode(1, ep, 50) {
+                t.next_achieved_goal = t.achieved_goal;
+                still.push(t);
+            }
+        }
+        assert_eq!(still.energy.total(), 0.0);
+        still.sample(4000, &mut rand_pcg::Pcg64::seed_from_u64(4), &mut b);
+        let first = still.rows(&b).filter(|row| row.t.episode == 0).count();
+        assert!((first as f64 / 4000.0 - 0.25).abs() < 0.03);
     }
 }
