@@ -61,6 +61,9 @@ enum Command {
     /// An actor process of a distributed run (`piper train` starts them;
     /// or start them by hand, see `piper train --prepare`).
     Actor(distributed::actor::ActorArgs),
+    /// Carry a run's records between hosts over zenoh: one relay on the
+    /// learner's host (`--side learner`), one on each actor host.
+    Relay(distributed::relay::RelayArgs),
 }
 
 fn main() -> ExitCode {
@@ -78,6 +81,7 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Learner(args) => distributed::learner::run(&args),
         Command::Actor(args) => distributed::actor::run(&args),
+        Command::Relay(args) => distributed::relay::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

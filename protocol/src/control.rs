@@ -58,7 +58,7 @@ impl Command {
 
 /// A heartbeat or a command.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Control {
     /// [`CONTROL_LAYOUT_VERSION`] of the writer.
     pub layout_version: u32,

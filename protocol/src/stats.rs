@@ -6,11 +6,11 @@
 use crate::record::{RecordError, check_rate, check_version};
 
 /// Layout version of [`ActorStats`] and [`LearnerStats`]: bump whenever a field changes.
-pub const STATS_LAYOUT_VERSION: u32 = 2;
+pub const STATS_LAYOUT_VERSION: u32 = 3;
 
 /// Progress of one actor process (all counters cumulative since its start).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ActorStats {
     /// [`STATS_LAYOUT_VERSION`] of the writer.
     pub layout_version: u32,
@@ -20,6 +20,11 @@ pub struct ActorStats {
     pub pid: u32,
     /// Environments stepped by this actor.
     pub n_envs: u32,
+    /// The host the actor runs on: 0 the learner's, N for the actor host of
+    /// `piper relay --host N` (which sets it when it forwards the record).
+    pub host: u32,
+    /// Padding (zero).
+    pub _pad: u32,
     /// Environment steps.
     pub env_steps: u64,
     /// Finished episodes.
@@ -115,7 +120,7 @@ mod tests {
 
     #[test]
     fn sizes_are_fixed() {
-        assert_eq!(std::mem::size_of::<ActorStats>(), 96);
+        assert_eq!(std::mem::size_of::<ActorStats>(), 104);
         assert_eq!(std::mem::size_of::<LearnerStats>(), 80);
     }
 

@@ -92,7 +92,7 @@ impl std::str::FromStr for Algo {
 
 /// User header of the weights message; the payload is `param_count` floats.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct WeightsHeader {
     /// [`WEIGHTS_LAYOUT_VERSION`] of the writer.
     pub layout_version: u32,

@@ -14,11 +14,11 @@ use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 // The names below carry the layout versions: a bump must update them.
 const _: () = assert!(LAYOUT_VERSION == 3);
 const _: () = assert!(WEIGHTS_LAYOUT_VERSION == 1);
-const _: () = assert!(STATS_LAYOUT_VERSION == 2);
+const _: () = assert!(STATS_LAYOUT_VERSION == 3);
 const _: () = assert!(CONTROL_LAYOUT_VERSION == 1);
 const _: () = assert!(core::mem::size_of::<Transition>() == 1360);
 const _: () = assert!(core::mem::size_of::<WeightsHeader>() == 64);
-const _: () = assert!(core::mem::size_of::<ActorStats>() == 96);
+const _: () = assert!(core::mem::size_of::<ActorStats>() == 104);
 const _: () = assert!(core::mem::size_of::<LearnerStats>() == 80);
 const _: () = assert!(core::mem::size_of::<Control>() == 40);
 
@@ -45,13 +45,13 @@ unsafe impl ZeroCopySend for WeightsHeader {
 // SAFETY: see above.
 unsafe impl ZeroCopySend for ActorStats {
     unsafe fn type_name() -> &'static str {
-        "piper::ActorStats@2"
+        "piper::ActorStats@3"
     }
 }
 // SAFETY: see above.
 unsafe impl ZeroCopySend for LearnerStats {
     unsafe fn type_name() -> &'static str {
-        "piper::LearnerStats@2"
+        "piper::LearnerStats@3"
     }
 }
 // SAFETY: see above.
@@ -75,7 +75,7 @@ mod tests {
         assert_eq!(name::<Transition>(), "piper::Transition@3");
         assert_eq!(name::<WeightsHeader>(), "piper::WeightsHeader@1");
         assert_eq!(name::<Control>(), "piper::Control@1");
-        assert_eq!(name::<ActorStats>(), "piper::ActorStats@2");
-        assert_eq!(name::<LearnerStats>(), "piper::LearnerStats@2");
+        assert_eq!(name::<ActorStats>(), "piper::ActorStats@3");
+        assert_eq!(name::<LearnerStats>(), "piper::LearnerStats@3");
     }
 }

@@ -444,6 +444,8 @@ struct SharedMemory<'a> {
     first_ingest: Option<Instant>,
     last_ingest: Option<Instant>,
     ingested_here: u64,
+    /// Transitions ingested by this process per actor id.
+    ingested_by_actor: BTreeMap<u32, u64>,
     stop: Option<String>,
 }
 
@@ -484,6 +486,7 @@ impl<'a> SharedMemory<'a> {
             first_ingest: None,
             last_ingest: None,
             ingested_here: 0,
+            ingested_by_actor: BTreeMap::new(),
             stop: None,
         })
     }
@@ -558,6 +561,7 @@ impl<'a> SharedMemory<'a> {
             );
             if run.ingest(&t) {
                 self.ingested_here += 1;
+                *self.ingested_by_actor.entry(t.actor).or_default() += 1;
                 self.lag.add(lag);
                 self.lag_window.add(lag);
                 let now = Instant::now();
@@ -604,6 +608,17 @@ impl<'a> SharedMemory<'a> {
         Ok(())
     }
 
+    /// Transitions ingested by this process per host (an actor's host is
+    /// the one its stats records name; 0 until its first record).
+    fn ingested_by_host(&self) -> BTreeMap<u32, u64> {
+        let mut by_host = BTreeMap::new();
+        for (actor, &n) in &self.ingested_by_actor {
+            let host = self.actors.get(actor).map_or(0, |v| v.last.host);
+            *by_host.entry(host).or_default() += n;
+        }
+        by_host
+    }
+
     /// Live stats: the learner line, then one line per actor.
     fn log_stats(&mut self, run: &RunLoop) {
         let now = Instant::now();
@@ -622,6 +637,11 @@ impl<'a> SharedMemory<'a> {
         let pct = 100.0 * env_steps as f64 / run.cfg().run.steps.max(1) as f64;
         let lw = self.lag_window;
         let rejected = run.rejected(&*self);
+        let hosts: Vec<String> = self
+            .ingested_by_host()
+            .iter()
+            .map(|(h, n)| format!("{h}:{n}"))
+            .collect();
         tracing::info!(
             progress = format!("{pct:.0}%"),
             env_steps,
@@ -638,6 +658,7 @@ impl<'a> SharedMemory<'a> {
             undelivered,
             idle = format!("{idle:.2}"),
             actors = self.actors.len(),
+            hosts = hosts.join(" "),
             losses = losses.join(" "),
             "learner stats"
         );
@@ -767,6 +788,7 @@ impl Transport for SharedMemory<'_> {
                 0.0
             },
             actor_restarts: None,
+            transitions_by_host: self.ingested_by_host(),
         });
     }
 }

@@ -7,6 +7,8 @@
 //! - [`actor`]: `piper actor`, an [`piper_actor::worker::ActorWorker`]
 //!   publishing every transition as it happens.
 //! - [`launcher`]: `piper train --actors N`, which starts and supervises both.
+//! - [`relay`]: `piper relay`, which carries a run's records between hosts
+//!   over zenoh (actors on other hosts).
 //!
 //! Every process of a run must use the same run name, the same
 //! `config.toml` and the same [`ipc_config`] (the process that creates a
@@ -33,6 +35,7 @@
 pub mod actor;
 pub mod launcher;
 pub mod learner;
+pub mod relay;
 
 use anyhow::{Context, Result, anyhow, bail};
 use piper_actor::env::fetch::{EnvConfig, FetchEnv};

@@ -210,6 +210,10 @@ pub struct DistSummary {
     pub ingest_steps_per_s: f64,
     /// Actor restarts by the launcher (filled in by `piper train`).
     pub actor_restarts: Option<u64>,
+    /// Transitions this learner process ingested, by host (0: the
+    /// learner's; N: actors behind `piper relay --host N`).
+    #[serde(default)]
+    pub transitions_by_host: std::collections::BTreeMap<u32, u64>,
 }
 
 impl Summary {

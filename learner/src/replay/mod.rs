@@ -423,10 +423,7 @@ mod tests {
 
     #[test]
     fn an_interrupted_episode_is_dropped_even_under_the_same_number() {
-        let mut r = Replay::new(
-            ReplayConfig::uniform(500, 50, 0),
-            Box::new(sparse),
-        );
+        let mut r = Replay::new(ReplayConfig::uniform(500, 50, 0), Box::new(sparse));
         // 20 steps of episode 3, then a restarted actor begins episode 3 again.
         for t in episode(1, 3, 50).into_iter().take(20) {
             r.push(t);
@@ -486,10 +483,7 @@ mod tests {
 
     #[test]
     fn her_future_relabels_within_the_episode_and_recomputes_rewards() {
-        let mut r = Replay::new(
-            ReplayConfig::uniform(1000, 50, 4),
-            Box::new(sparse),
-        );
+        let mut r = Replay::new(ReplayConfig::uniform(1000, 50, 4), Box::new(sparse));
         for ep in 0..5 {
             for t in episode(1, ep, 50) {
                 r.push(t);
@@ -525,10 +519,7 @@ mod tests {
 
     #[test]
     fn only_whole_episodes_are_sampled_and_memory_is_bounded() {
-        let mut r = Replay::new(
-            ReplayConfig::uniform(100, 50, 0),
-            Box::new(sparse),
-        );
+        let mut r = Replay::new(ReplayConfig::uniform(100, 50, 0), Box::new(sparse));
         for t in episode(0, 0, 50).into_iter().take(30) {
             r.push(t);
         }

@@ -1,0 +1,164 @@
+#!/usr/bin/env bash
+# Actors on another host, for real: two network namespaces joined by a veth
+# pair, each with its own /dev/shm and /tmp/iceoryx2 (a mount namespace), so
+# the two "hosts" share nothing but the link. Host L runs the learner, one
+# local actor and `piper relay --side learner`; host A runs
+# `piper relay --side actor --host 1` and a second actor. A third namespace X
+# (an intruder on the same link) tries to join without the credentials.
+#
+#   deploy/tests/multihost_netns.sh [PIPER_BIN]
+#
+# Checks: FetchReach-v4 SAC+HER trains to >= 90 % final success; the remote
+# actor's transitions reached the learner (summary.json transitions_by_host);
+# the link taken down for 10 s and restored: the relay reports the host lost
+# and back, the run ends with 0 rejected, no gap or repeat in any relayed
+# (actor, env) episode sequence (the relay's sequence_breaks is 0);
+# an intruder with wrong or no credentials is refused and nothing of it
+# reaches the learner. Prints the link's throughput and weights latency.
+# Needs root (CAP_SYS_ADMIN, CAP_NET_ADMIN); where namespaces cannot be
+# created it says so and fails. Everything it creates is removed on exit.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+PIPER=$(realpath "${1:-target/release/piper}")
+[ -x "$PIPER" ] || { echo "FAIL: no piper binary at $PIPER"; exit 1; }
+ID=$$
+L=piperL-$ID A=piperA-$ID X=piperX-$ID
+W=$(mktemp -d /tmp/piper-netns-XXXXXX)
+RUN=netns-$ID
+DIR=$W/run
+fail() { echo "FAIL: $*"; for f in "$W"/*.log; do echo "---- $f"; tail -n 25 "$f"; done; exit 1; }
+
+cleanup() {
+    set +e
+    for f in "$W"/*.pid; do [ -f "$f" ] && kill -TERM -- -"$(cat "$f")" 2>/dev/null; done
+    sleep 1
+    for f in "$W"/*.pid; do [ -f "$f" ] && kill -KILL -- -"$(cat "$f")" 2>/dev/null; done
+    for ns in "$L" "$A" "$X"; do ip netns del "$ns" 2>/dev/null; done
+    rm -rf "$W"
+}
+trap cleanup EXIT INT TERM
+
+if ! ip netns add "$L" 2>"$W/netns.err"; then
+    echo "FAIL: cannot create network namespaces here ($(cat "$W/netns.err")); this test needs root"
+    exit 1
+fi
+ip netns add "$A"; ip netns add "$X"
+ip link add "vL$ID" type veth peer name "vA$ID"
+ip link add "vLx$ID" type veth peer name "vX$ID"
+ip link set "vL$ID" netns "$L"; ip link set "vLx$ID" netns "$L"
+ip link set "vA$ID" netns "$A"; ip link set "vX$ID" netns "$X"
+ip -n "$L" addr add 10.77.0.1/24 dev "vL$ID"; ip -n "$A" addr add 10.77.0.2/24 dev "vA$ID"
+ip -n "$L" addr add 10.77.1.1/24 dev "vLx$ID"; ip -n "$X" addr add 10.77.1.2/24 dev "vX$ID"
+for ns in "$L" "$A" "$X"; do ip -n "$ns" link set lo up; done
+ip -n "$L" link set "vL$ID" up; ip -n "$L" link set "vLx$ID" up
+ip -n "$A" link set "vA$ID" up; ip -n "$X" link set "vX$ID" up
+
+# One emulated host: a mount namespace with private /dev/shm and /tmp/iceoryx2
+# inside network namespace $1, running script $3 (logs to $W/$2.log).
+host() {
+    setsid ip netns exec "$1" unshare --mount --propagation private -- sh -c '
+        mount -t tmpfs -o size=1g tmpfs /dev/shm
+        mkdir -p /tmp/iceoryx2 && mount -t tmpfs tmpfs /tmp/iceoryx2
+        exec sh -c "$0"' "$3" >"$W/$2.log" 2>&1 &
+    echo $! >"$W/$2.pid"
+}
+
+SECRET=$(head -c 12 /dev/urandom | od -An -tx1 | tr -d ' \n')
+printf 'host1:%s\n' "$SECRET" >"$W/learner-creds.txt"
+printf 'host1:%s\n' "$SECRET" >"$W/host1-creds.txt"
+printf 'host1:not-the-secret\n' >"$W/wrong-creds.txt"
+
+# The run directory (config.toml) and the learner's command line.
+"$PIPER" train --prepare --task FetchReach-v4 --algo sac --seed 42 --steps 10000 \
+    --actors 2 --run "$RUN" --out "$DIR" >"$W/prepare.txt"
+LEARNER_CMD=$(grep '^piper learner' "$W/prepare.txt" | sed "s|^piper|$PIPER|")
+CFG=$DIR/config.toml
+
+host "$L" hostL "
+    $PIPER relay --side learner --run $RUN --config $CFG --listen tcp/0.0.0.0:7447 \
+        --credentials $W/learner-creds.txt --stats-every 2 >$W/relayL.log 2>&1 &
+    $LEARNER_CMD >$W/learner.log 2>&1 &
+    $PIPER actor --run $RUN --config $CFG --actor-id 0 >$W/actor0.log 2>&1 &
+    wait"
+host "$A" hostA "
+    $PIPER relay --side actor --host 1 --run $RUN --config $CFG --connect tcp/10.77.0.1:7447 \
+        --credentials $W/host1-creds.txt --stats-every 2 >$W/relayA.log 2>&1 &
+    $PIPER actor --run $RUN --config $CFG --actor-id 1 --learner-timeout 60 >$W/actor1.log 2>&1 &
+    wait"
+
+wait_for() {  # wait_for SECONDS FILE PATTERN
+    local end=$((SECONDS + $1))
+    until grep -q "$3" "$2" 2>/dev/null; do
+        [ $SECONDS -lt $end ] || fail "no '$3' in $(basename "$2") within $1 s"
+        sleep 0.5
+    done
+}
+
+echo "== the remote actor's transitions reach the learner"
+wait_for 120 "$W/relayL.log" 'remote actor joined'
+wait_for 60 "$W/relayL.log" 'host=1 delivered=[1-9]'
+echo "ok: host 1 delivering"
+
+echo "== an intruder without the credentials is refused"
+for creds in wrong none; do
+    flag=(--credentials "$W/wrong-creds.txt")
+    [ $creds = none ] && flag=()
+    if ip netns exec "$X" "$PIPER" relay --side actor --host 2 --run "$RUN" --config "$CFG" \
+        --connect tcp/10.77.1.1:7447 "${flag[@]}" --connect-timeout 5 >"$W/intruder-$creds.log" 2>&1; then
+        fail "an intruder with $creds credentials was let in"
+    fi
+    grep -q 'zenoh session on tcp/10.77.1.1:7447 failed' "$W/intruder-$creds.log" ||
+        fail "the intruder ($creds) failed for another reason: $(tail -n 3 "$W/intruder-$creds.log")"
+done
+grep -q 'host=2' "$W/relayL.log" && fail "the intruder reached the learner's relay"
+echo "ok: refused (wrong and no credentials)"
+
+echo "== the link goes down for 10 s"
+ip -n "$A" link set "vA$ID" down
+down_at=$SECONDS
+wait_for 15 "$W/relayL.log" 'actor host lost'
+echo "ok: host 1 reported lost after $((SECONDS - down_at)) s"
+sleep $((10 - (SECONDS - down_at) > 0 ? 10 - (SECONDS - down_at) : 0))
+ip -n "$A" link set "vA$ID" up
+before=$(grep -c 'actor host joined' "$W/relayL.log")
+end=$((SECONDS + 30))
+until [ "$(grep -c 'actor host joined' "$W/relayL.log")" -gt "$before" ]; do
+    [ $SECONDS -lt $end ] || fail "host 1 did not come back within 30 s of the link"
+    sleep 0.5
+done
+echo "ok: host 1 back"
+
+echo "== the run finishes"
+end=$((SECONDS + 600))
+until [ -f "$DIR/summary.json" ]; do
+    [ $SECONDS -lt $end ] || fail "no summary.json within 600 s"
+    sleep 1
+done
+sleep 12  # the relays' farewell
+python3 - "$DIR/summary.json" "$W/relayL.log" "$W/relayA.log" <<'PY' || fail "checks above"
+import json, re, sys
+s = json.load(open(sys.argv[1]))
+d = s["distributed"]
+by_host = {int(k): v for k, v in d["transitions_by_host"].items()}
+print("final success", s["final_success"], "transitions by host", by_host,
+      "rejected", d["rejected_transport"])
+relay_l = open(sys.argv[2]).read()
+relay_a = open(sys.argv[3]).read()
+tot = re.findall(r"relay \(learner host\) totals.*", relay_l)
+print(tot[-1] if tot else "no learner-host totals")
+stop = re.findall(r"relay stopped.*", relay_a)
+print(stop[-1] if stop else "no actor-host stop line")
+ok = True
+def check(c, what):
+    global ok
+    print(("ok: " if c else "FAIL: ") + what)
+    ok &= c
+check(s["final_success"] >= 0.9, "final success >= 0.9")
+check(by_host.get(1, 0) > 0, "the remote host's transitions were ingested")
+check(d["rejected_transport"] == 0, "0 rejected")
+check(bool(tot) and "sequence_breaks=0" in tot[-1] and "rejected=0" in tot[-1],
+      "no gap, repeat or reject in the relayed episode sequences")
+check(bool(stop) and "unacknowledged=0" in stop[-1], "nothing left unacknowledged on the actor host")
+sys.exit(0 if ok else 1)
+PY
+echo "multihost netns test: passed"
