@@ -25,7 +25,6 @@ ID=$$
 L=piperL-$ID A=piperA-$ID X=piperX-$ID
 W=$(mktemp -d /tmp/piper-netns-XXXXXX)
 RUN=netns-$ID
-DIR=$W/run
 fail() { echo "FAIL: $*"; for f in "$W"/*.log; do echo "---- $f"; tail -n 25 "$f"; done; exit 1; }
 
 cleanup() {
@@ -68,23 +67,50 @@ printf 'host1:%s\n' "$SECRET" >"$W/learner-creds.txt"
 printf 'host1:%s\n' "$SECRET" >"$W/host1-creds.txt"
 printf 'host1:not-the-secret\n' >"$W/wrong-creds.txt"
 
-# The run directory (config.toml) and the learner's command line.
-"$PIPER" train --prepare --task FetchReach-v4 --algo sac --seed 42 --steps 10000 \
-    --actors 2 --run "$RUN" --out "$DIR" >"$W/prepare.txt"
-LEARNER_CMD=$(grep '^piper learner' "$W/prepare.txt" | sed "s|^piper|$PIPER|")
-CFG=$DIR/config.toml
+# start_run NAME STEPS [PRESET]: the run directory (config.toml), then host
+# L (relay, learner, actor 0) and host A (relay, actor 1); logs in $W/NAME-*.log.
+start_run() {
+    local name=$1 steps=$2 preset=${3:-}
+    local run=$RUN-$name dir=$W/$name
+    local extra=()
+    [ -n "$preset" ] && extra=(--preset "$preset")
+    "$PIPER" train --prepare --task FetchReach-v4 --algo sac --seed 42 --steps "$steps" \
+        --actors 2 --run "$run" --out "$dir" "${extra[@]}" >"$W/$name-prepare.txt"
+    local learner cfg=$dir/config.toml
+    learner=$(grep '^piper learner' "$W/$name-prepare.txt" | sed "s|^piper|$PIPER|")
+    host "$L" "$name-hostL" "
+        $PIPER relay --side learner --run $run --config $cfg --listen tcp/0.0.0.0:7447 \
+            --credentials $W/learner-creds.txt --stats-every 2 >$W/$name-relayL.log 2>&1 &
+        $learner >$W/$name-learner.log 2>&1 &
+        $PIPER actor --run $run --config $cfg --actor-id 0 >$W/$name-actor0.log 2>&1 &
+        wait"
+    host "$A" "$name-hostA" "
+        $PIPER relay --side actor --host 1 --run $run --config $cfg --connect tcp/10.77.0.1:7447 \
+            --credentials $W/host1-creds.txt --stats-every 2 >$W/$name-relayA.log 2>&1 &
+        $PIPER actor --run $run --config $cfg --actor-id 1 --learner-timeout 60 >$W/$name-actor1.log 2>&1 &
+        wait"
+}
 
-host "$L" hostL "
-    $PIPER relay --side learner --run $RUN --config $CFG --listen tcp/0.0.0.0:7447 \
-        --credentials $W/learner-creds.txt --stats-every 2 >$W/relayL.log 2>&1 &
-    $LEARNER_CMD >$W/learner.log 2>&1 &
-    $PIPER actor --run $RUN --config $CFG --actor-id 0 >$W/actor0.log 2>&1 &
-    wait"
-host "$A" hostA "
-    $PIPER relay --side actor --host 1 --run $RUN --config $CFG --connect tcp/10.77.0.1:7447 \
-        --credentials $W/host1-creds.txt --stats-every 2 >$W/relayA.log 2>&1 &
-    $PIPER actor --run $RUN --config $CFG --actor-id 1 --learner-timeout 60 >$W/actor1.log 2>&1 &
-    wait"
+# finish_run NAME: waits for summary.json and the relays' farewell.
+finish_run() {
+    local end=$((SECONDS + 600))
+    until [ -f "$W/$1/summary.json" ]; do
+        [ $SECONDS -lt $end ] || fail "$1: no summary.json within 600 s"
+        sleep 1
+    done
+    local hosts="$W/$1-hostL.pid $W/$1-hostA.pid"
+    end=$((SECONDS + 30))
+    for p in $hosts; do
+        while kill -0 "$(cat "$p")" 2>/dev/null; do
+            [ $SECONDS -lt $end ] || fail "$1: the processes did not exit after the run"
+            sleep 0.5
+        done
+    done
+}
+
+start_run fault 10000
+CFG=$W/fault/config.toml
+RUN_FAULT=$RUN-fault
 
 wait_for() {  # wait_for SECONDS FILE PATTERN
     local end=$((SECONDS + $1))
@@ -95,47 +121,42 @@ wait_for() {  # wait_for SECONDS FILE PATTERN
 }
 
 echo "== the remote actor's transitions reach the learner"
-wait_for 120 "$W/relayL.log" 'remote actor joined'
-wait_for 60 "$W/relayL.log" 'host=1 delivered=[1-9]'
+wait_for 120 "$W/fault-relayL.log" 'remote actor joined'
+wait_for 60 "$W/fault-relayL.log" 'host=1 delivered=[1-9]'
 echo "ok: host 1 delivering"
 
 echo "== an intruder without the credentials is refused"
 for creds in wrong none; do
     flag=(--credentials "$W/wrong-creds.txt")
     [ $creds = none ] && flag=()
-    if ip netns exec "$X" "$PIPER" relay --side actor --host 2 --run "$RUN" --config "$CFG" \
+    if ip netns exec "$X" "$PIPER" relay --side actor --host 2 --run "$RUN_FAULT" --config "$CFG" \
         --connect tcp/10.77.1.1:7447 "${flag[@]}" --connect-timeout 5 >"$W/intruder-$creds.log" 2>&1; then
         fail "an intruder with $creds credentials was let in"
     fi
     grep -q 'zenoh session on tcp/10.77.1.1:7447 failed' "$W/intruder-$creds.log" ||
         fail "the intruder ($creds) failed for another reason: $(tail -n 3 "$W/intruder-$creds.log")"
 done
-grep -q 'host=2' "$W/relayL.log" && fail "the intruder reached the learner's relay"
+grep -q 'host=2' "$W/fault-relayL.log" && fail "the intruder reached the learner's relay"
 echo "ok: refused (wrong and no credentials)"
 
 echo "== the link goes down for 10 s"
 ip -n "$A" link set "vA$ID" down
 down_at=$SECONDS
-wait_for 15 "$W/relayL.log" 'actor host lost'
+wait_for 15 "$W/fault-relayL.log" 'actor host lost'
 echo "ok: host 1 reported lost after $((SECONDS - down_at)) s"
 sleep $((10 - (SECONDS - down_at) > 0 ? 10 - (SECONDS - down_at) : 0))
 ip -n "$A" link set "vA$ID" up
-before=$(grep -c 'actor host joined' "$W/relayL.log")
+before=$(grep -c 'actor host joined' "$W/fault-relayL.log")
 end=$((SECONDS + 30))
-until [ "$(grep -c 'actor host joined' "$W/relayL.log")" -gt "$before" ]; do
+until [ "$(grep -c 'actor host joined' "$W/fault-relayL.log")" -gt "$before" ]; do
     [ $SECONDS -lt $end ] || fail "host 1 did not come back within 30 s of the link"
     sleep 0.5
 done
 echo "ok: host 1 back"
 
 echo "== the run finishes"
-end=$((SECONDS + 600))
-until [ -f "$DIR/summary.json" ]; do
-    [ $SECONDS -lt $end ] || fail "no summary.json within 600 s"
-    sleep 1
-done
-sleep 12  # the relays' farewell
-python3 - "$DIR/summary.json" "$W/relayL.log" "$W/relayA.log" <<'PY' || fail "checks above"
+finish_run fault
+python3 - "$W/fault/summary.json" "$W/fault-relayL.log" "$W/fault-relayA.log" <<'PY' || fail "checks above"
 import json, re, sys
 s = json.load(open(sys.argv[1]))
 d = s["distributed"]
@@ -160,5 +181,24 @@ check(bool(tot) and "sequence_breaks=0" in tot[-1] and "rejected=0" in tot[-1],
       "no gap, repeat or reject in the relayed episode sequences")
 check(bool(stop) and "unacknowledged=0" in stop[-1], "nothing left unacknowledged on the actor host")
 sys.exit(0 if ok else 1)
+PY
+echo "== throughput: the same two hosts, a learner that keeps up (one update per 100 transitions)"
+printf '[off_policy]\ntrain_freq = 100\n' >"$W/fast.toml"
+start_run speed 30000 "$W/fast.toml"
+finish_run speed
+python3 - "$W/speed/summary.json" "$W/speed-relayA.log" "$(nproc)" "$(cut -d' ' -f1 /proc/loadavg)" <<'PY' || fail "throughput"
+import json, re, sys
+s = json.load(open(sys.argv[1]))
+by_host = {int(k): v for k, v in s["distributed"]["transitions_by_host"].items()}
+wall = s["wall_s"]
+stop = re.findall(r"relay stopped.*", open(sys.argv[2]).read())[-1]
+p50 = re.search(r'weights_ms_p50="([^"]+)"', stop).group(1)
+p99 = re.search(r'weights_ms_p99="([^"]+)"', stop).group(1)
+print(f"{'host':<28}{'transitions':>12}{'per s':>10}")
+print(f"{'0 (shared memory)':<28}{by_host.get(0, 0):>12}{by_host.get(0, 0) / wall:>10.0f}")
+print(f"{'1 (relay over the veth)':<28}{by_host.get(1, 0):>12}{by_host.get(1, 0) / wall:>10.0f}")
+print(f"weights to host 1: latency p50 {p50} ms, p99 {p99} ms (same clock)")
+print(f"one actor per host, 1 env each, {wall:.0f} s; {sys.argv[3]} cores, load {sys.argv[4]}")
+sys.exit(0 if by_host.get(1, 0) > 0 else 1)
 PY
 echo "multihost netns test: passed"
