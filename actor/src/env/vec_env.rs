@@ -122,7 +122,19 @@ impl VecEnv {
         }
         let mut out = Vec::with_capacity(actions.len());
         for (i, (env, action)) in self.envs.iter_mut().zip(actions).enumerate() {
-            let outcome = env.step(action)?;
+            let outcome = env.step(action).map_err(|e| {
+                // Everything needed to look at the failure again: which env
+                // and episode, and the state the step started from.
+                let a = env.annotation();
+                EnvError::Input(format!(
+                    "env {i}, episode {} (seed {}): {e}; the step started at q = {:?}, qd = {:?} with action {:?}",
+                    self.episodes[i],
+                    episode_seed(self.base_seed, i, self.episodes[i]),
+                    a.q.as_slice(),
+                    a.qd.as_slice(),
+                    action
+                ))
+            })?;
             seen(i, self.episodes[i], &outcome, env);
             let reset_obs = if outcome.truncated || outcome.terminated {
                 self.episodes[i] += 1;
