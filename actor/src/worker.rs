@@ -57,6 +57,10 @@ pub struct WorkerStats {
     /// Of which scripted demonstrations.
     #[serde(default)]
     pub demos: u64,
+    /// Episodes abandoned because the simulation diverged (a physics
+    /// blow-up; not counted in `episodes`, nothing of them recorded).
+    #[serde(default)]
+    pub diverged: u64,
 }
 
 /// The resumable part of an actor (at an episode boundary).
@@ -250,18 +254,32 @@ impl ActorWorker {
             ));
         })?;
         for (i, r) in results.into_iter().enumerate() {
+            if let Some(why) = &r.diverged {
+                self.stats.diverged += 1;
+                tracing::warn!(
+                    actor,
+                    diverged = self.stats.diverged,
+                    "episode abandoned: {why}"
+                );
+                self.steps_in_episode[i] = 0;
+                if let Some(first) = r.reset_obs {
+                    self.obs[i] = first;
+                }
+                continue;
+            }
+            let Some(outcome) = r.outcome else { continue };
             self.stats.steps += 1;
             match r.reset_obs {
                 Some(first) => {
                     self.stats.episodes += 1;
                     self.stats.demos += u64::from(self.demo[i].is_some());
-                    self.stats.successes += u64::from(r.outcome.is_success);
+                    self.stats.successes += u64::from(outcome.is_success);
                     self.steps_in_episode[i] = 0;
                     self.obs[i] = first;
                 }
                 None => {
                     self.steps_in_episode[i] += 1;
-                    self.obs[i] = r.outcome.obs;
+                    self.obs[i] = outcome.obs;
                 }
             }
         }

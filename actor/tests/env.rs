@@ -359,9 +359,9 @@ fn vectorised_envs_reset_themselves_reproducibly() {
     for t in 0..50 {
         let steps = v.step(&actions).expect("step");
         let s = lone.step(&actions[1]).expect("step");
-        assert_eq!(steps[1].outcome.obs, s.obs);
+        assert_eq!(steps[1].outcome.as_ref().expect("stepped").obs, s.obs);
         for st in &steps {
-            assert_eq!(st.outcome.truncated, t == 49);
+            assert_eq!(st.outcome.as_ref().expect("stepped").truncated, t == 49);
             resets += usize::from(st.reset_obs.is_some());
         }
     }
@@ -371,6 +371,46 @@ fn vectorised_envs_reset_themselves_reproducibly() {
         .expect("reset");
     assert_eq!(v.envs()[1].observation(), &next);
     assert!(v.step(&actions[..2]).is_err());
+}
+
+#[test]
+fn a_diverged_simulation_abandons_the_episode_and_rebuilds_the_env() {
+    use piper_actor::env::fetch::EnvError;
+    use piper_actor::env::vec_env::{VecEnv, episode_seed};
+    let config = EnvConfig {
+        task: "FetchPush-v4".parse().expect("id"),
+        control: ControlMode::Cartesian,
+        preset: Preset::Gymnasium,
+    };
+    // A lone env driven to infinite torques reports a divergence, not bad input.
+    let mut lone = FetchEnv::new(&config).expect("env");
+    lone.reset(3, &ResetOverrides::default()).expect("reset");
+    let mut wild = lone.cartesian_gains();
+    wild.omega_track = 1e200;
+    lone.set_cartesian_gains(wild);
+    let err = lone.step(&[1.0, 0.0, 0.0, 0.0]).expect_err("diverges");
+    assert!(matches!(err, EnvError::Diverged(_)), "{err}");
+    assert!(lone.step(&[0.0; 4]).is_err(), "unusable until reset");
+    // In a vector env: that env's episode is abandoned, the env rebuilt (its
+    // gains back to the defaults) and reset to its next episode; the others step on.
+    let mut v = VecEnv::new(&config, 2).expect("vec env");
+    v.reset(5).expect("reset");
+    v.env_mut(0).expect("env 0").set_cartesian_gains(wild);
+    let actions = vec![vec![1.0, 0.0, 0.0, 0.0]; 2];
+    let steps = v.step(&actions).expect("step");
+    let why = steps[0].diverged.as_deref().expect("diverged");
+    assert!(why.contains("env 0, episode 0"), "{why}");
+    assert!(steps[0].outcome.is_none());
+    assert!(steps[1].diverged.is_none() && steps[1].outcome.is_some());
+    assert_eq!(v.episodes(), &[1, 0]);
+    let mut fresh = FetchEnv::new(&config).expect("env");
+    let next = fresh
+        .reset(episode_seed(5, 0, 1), &ResetOverrides::default())
+        .expect("reset");
+    assert_eq!(steps[0].reset_obs.as_ref(), Some(&next));
+    assert_eq!(v.envs()[0].cartesian_gains(), fresh.cartesian_gains());
+    let again = v.step(&actions).expect("step");
+    assert!(again.iter().all(|s| s.diverged.is_none()));
 }
 
 #[test]

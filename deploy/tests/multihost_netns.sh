@@ -179,7 +179,7 @@ check(by_host.get(1, 0) > 0, "the remote host's transitions were ingested")
 check(d["rejected_transport"] == 0, "0 rejected")
 check(bool(tot) and "sequence_breaks=0" in tot[-1] and "rejected=0" in tot[-1],
       "no gap, repeat or reject in the relayed episode sequences")
-check(bool(stop) and "unacknowledged=0" in stop[-1], "nothing left unacknowledged on the actor host")
+check(bool(stop) and "in_flight=0" in stop[-1], "nothing left unacknowledged on the actor host")
 sys.exit(0 if ok else 1)
 PY
 echo "== throughput: the same two hosts, a learner that keeps up (one update per 100 transitions)"

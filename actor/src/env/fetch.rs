@@ -128,6 +128,11 @@ pub enum EnvError {
     /// A malformed request (wrong length, NaN, step before reset, …).
     #[error("{0}")]
     Input(String),
+    /// A valid step drove the simulation to a non-finite state (a physics
+    /// blow-up). The environment must be rebuilt and reset before it is used
+    /// again; [`super::vec_env::VecEnv`] does so.
+    #[error("the simulation diverged: {0}")]
+    Diverged(String),
 }
 
 /// The Fetch joints the environments lock at their reset values (base
@@ -428,6 +433,21 @@ impl FetchEnv {
             )));
         }
         finite("action", action)?;
+        // From here the request is valid: what fails is the simulation.
+        self.advance(action).map_err(|e| {
+            self.t = None;
+            match e {
+                EnvError::Diverged(_) => e,
+                other => EnvError::Diverged(other.to_string()),
+            }
+        })
+    }
+
+    /// One validated step of [`FetchEnv::step`].
+    fn advance(&mut self, action: &[f64]) -> Result<StepOutcome, EnvError> {
+        let Some(t) = self.t else {
+            return Err(EnvError::Input("step before reset".into()));
+        };
         let mut clipped = [0.0; N];
         for (c, x) in clipped.iter_mut().zip(action) {
             *c = x.clamp(-1.0, 1.0);
@@ -591,6 +611,12 @@ impl FetchEnv {
         ann.contact = contact;
         self.applied = tau_mean;
         self.evaluate()?;
+        if let Some(i) = self.obs.observation.iter().position(|x| !x.is_finite()) {
+            return Err(EnvError::Diverged(format!(
+                "observation[{i}] is {}",
+                self.obs.observation[i]
+            )));
+        }
         if self.params.block_gripper {
             self.annotation.clear_locked();
         }

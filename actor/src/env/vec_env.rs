@@ -21,14 +21,20 @@ pub fn episode_seed(base: u64, index: usize, episode: u64) -> u64 {
 #[derive(Clone, Debug)]
 pub struct VecStep {
     /// The step itself (its `obs` is the episode's last one when truncated).
-    pub outcome: StepOutcome,
-    /// When the episode ended: the first observation of the next one.
+    /// `None` when the simulation diverged: there is no step to record.
+    pub outcome: Option<StepOutcome>,
+    /// When the episode ended (or was abandoned): the first observation of
+    /// the next one.
     pub reset_obs: Option<Observation>,
+    /// Why the episode was abandoned: the simulation diverged (the
+    /// environment was rebuilt and reset to its next episode).
+    pub diverged: Option<String>,
 }
 
 /// Several [`FetchEnv`]s of one configuration.
 pub struct VecEnv {
     envs: Vec<FetchEnv>,
+    config: EnvConfig,
     base_seed: u64,
     episodes: Vec<u64>,
 }
@@ -41,6 +47,7 @@ impl VecEnv {
             .collect::<Result<Vec<_>, _>>()?;
         Ok(VecEnv {
             envs,
+            config: config.clone(),
             base_seed: 0,
             episodes: vec![0; n],
         })
@@ -59,6 +66,11 @@ impl VecEnv {
     /// The environments.
     pub fn envs(&self) -> &[FetchEnv] {
         &self.envs
+    }
+
+    /// Environment `i`, to adjust (e.g. its controller gains).
+    pub fn env_mut(&mut self, i: usize) -> Option<&mut FetchEnv> {
+        self.envs.get_mut(i)
     }
 
     /// Resets every environment to its first episode of `base_seed`.
@@ -122,19 +134,34 @@ impl VecEnv {
         }
         let mut out = Vec::with_capacity(actions.len());
         for (i, (env, action)) in self.envs.iter_mut().zip(actions).enumerate() {
-            let outcome = env.step(action).map_err(|e| {
-                // Everything needed to look at the failure again: which env
-                // and episode, and the state the step started from.
-                let a = env.annotation();
-                EnvError::Input(format!(
-                    "env {i}, episode {} (seed {}): {e}; the step started at q = {:?}, qd = {:?} with action {:?}",
-                    self.episodes[i],
-                    episode_seed(self.base_seed, i, self.episodes[i]),
-                    a.q.as_slice(),
-                    a.qd.as_slice(),
-                    action
-                ))
-            })?;
+            let outcome = match env.step(action) {
+                Ok(o) => o,
+                Err(EnvError::Diverged(why)) => {
+                    // As MuJoCo does on a blow-up: warn and start over. The
+                    // episode is abandoned (it never ends, so a replay that
+                    // keeps whole episodes drops it); the env is rebuilt,
+                    // since the physics engine's state may hold NaNs.
+                    let a = env.annotation();
+                    let why = format!(
+                        "env {i}, episode {} (seed {}): {why}; the step started at q = {:?}, qd = {:?} with action {:?}",
+                        self.episodes[i],
+                        episode_seed(self.base_seed, i, self.episodes[i]),
+                        a.q.as_slice(),
+                        a.qd.as_slice(),
+                        action
+                    );
+                    *env = FetchEnv::new(&self.config)?;
+                    self.episodes[i] += 1;
+                    let seed = episode_seed(self.base_seed, i, self.episodes[i]);
+                    out.push(VecStep {
+                        outcome: None,
+                        reset_obs: Some(env.reset(seed, &ResetOverrides::default())?),
+                        diverged: Some(why),
+                    });
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
             seen(i, self.episodes[i], &outcome, env);
             let reset_obs = if outcome.truncated || outcome.terminated {
                 self.episodes[i] += 1;
@@ -143,7 +170,11 @@ impl VecEnv {
             } else {
                 None
             };
-            out.push(VecStep { outcome, reset_obs });
+            out.push(VecStep {
+                outcome: Some(outcome),
+                reset_obs,
+                diverged: None,
+            });
         }
         Ok(out)
     }

@@ -33,21 +33,45 @@ pub const TICK: Duration = Duration::from_millis(5);
 /// its actors leave.
 const FAREWELL: Duration = Duration::from_secs(10);
 
-/// Latencies of weights from the learner host's relay to this one (same
-/// clock only: the netns test; across hosts it includes the clock offset).
+/// What the relay counts.
 #[derive(Default)]
-struct Latency {
-    ms: Vec<f64>,
+struct Counts {
+    started: Option<Instant>,
+    /// Records taken from the local actors.
+    taken: u64,
+    /// Of which acknowledged by the learner host.
+    acked: u64,
+    /// Latency of each weights message from the learner host's relay (ms;
+    /// the same clock only in the netns test, across hosts it includes the
+    /// clocks' offset).
+    weights_ms: Vec<f64>,
 }
 
-impl Latency {
-    fn quantile(&self, q: f64) -> f64 {
-        if self.ms.is_empty() {
+impl Counts {
+    fn weights_quantile(&self, q: f64) -> f64 {
+        if self.weights_ms.is_empty() {
             return f64::NAN;
         }
-        let mut v = self.ms.clone();
+        let mut v = self.weights_ms.clone();
         v.sort_by(f64::total_cmp);
         v[((v.len() - 1) as f64 * q).round() as usize]
+    }
+
+    fn log(&self, host: u32, outbox: &Outbox, actors: usize, what: &str) {
+        let secs = self.started.map_or(0.0, |t| t.elapsed().as_secs_f64());
+        tracing::info!(
+            host,
+            taken = self.taken,
+            acked = self.acked,
+            in_flight = outbox.in_flight(),
+            resent = outbox.resent,
+            actors,
+            transitions_per_s = format!("{:.0}", self.acked as f64 / secs.max(1e-9)),
+            weights = self.weights_ms.len(),
+            weights_ms_p50 = format!("{:.2}", self.weights_quantile(0.5)),
+            weights_ms_p99 = format!("{:.2}", self.weights_quantile(0.99)),
+            "{what}"
+        );
     }
 }
 
@@ -130,12 +154,13 @@ pub fn run(args: &RelayArgs) -> Result<()> {
 
     let mut outbox = Outbox::new(rand::rng().random(), WINDOW);
     let mut batch = Vec::new();
-    let mut latency = Latency::default();
     let mut learner_seen = Instant::now();
     let mut farewell: Option<Instant> = None;
-    let (mut taken, mut acked, mut weights_in) = (0u64, 0u64, 0u64);
+    let mut counts = Counts {
+        started: Some(Instant::now()),
+        ..Counts::default()
+    };
     let mut next_log = Instant::now() + stats_every;
-    let started = Instant::now();
     let stop = loop {
         let wake = waiter.wait(TICK)?;
         if let Some(sig) = wake.signal {
@@ -149,7 +174,7 @@ pub fn run(args: &RelayArgs) -> Result<()> {
             if let Down::Ack { epoch, next_seq } =
                 decode(&s.payload().to_bytes(), "the learner host")?
             {
-                acked += outbox.ack(epoch, next_seq) as u64;
+                counts.acked += outbox.ack(epoch, next_seq) as u64;
             }
         }
         while let Some(s) = broadcast.try_recv().map_err(z("receive"))? {
@@ -177,10 +202,9 @@ pub fn run(args: &RelayArgs) -> Result<()> {
                         tracing::warn!(host, "rejected weights: {e}");
                         continue;
                     }
-                    latency
-                        .ms
+                    counts
+                        .weights_ms
                         .push(unix_time_ns().saturating_sub(sent_unix_ns) as f64 * 1e-6);
-                    weights_in += 1;
                     weights.publish(&header, &data)?;
                 }
                 Ok(Down::Ack { .. }) => {}
@@ -197,7 +221,7 @@ pub fn run(args: &RelayArgs) -> Result<()> {
         if room > 0 {
             batch.clear();
             let d = transitions.drain_into(&mut batch, room)?;
-            taken += d.accepted as u64;
+            counts.taken += d.accepted as u64;
             let sent = outbox.push(&batch);
             if reachable {
                 send_batches(sent, outbox.epoch)?;
@@ -239,20 +263,7 @@ pub fn run(args: &RelayArgs) -> Result<()> {
         }
         if now >= next_log {
             next_log = now + stats_every;
-            tracing::info!(
-                host,
-                taken,
-                acked,
-                in_flight = outbox.in_flight(),
-                resent = outbox.resent,
-                actors = transitions.publishers(),
-                transitions_per_s =
-                    format!("{:.0}", acked as f64 / started.elapsed().as_secs_f64()),
-                weights = weights_in,
-                weights_ms_p50 = format!("{:.2}", latency.quantile(0.5)),
-                weights_ms_p99 = format!("{:.2}", latency.quantile(0.99)),
-                "relay stats"
-            );
+            counts.log(host, &outbox, transitions.publishers(), "relay stats");
         }
         if let Some(since) = farewell
             && ((transitions.publishers() == 0 && outbox.in_flight() == 0)
@@ -261,17 +272,11 @@ pub fn run(args: &RelayArgs) -> Result<()> {
             break "shutdown by the learner".to_string();
         }
     };
-    tracing::info!(
+    counts.log(
         host,
-        taken,
-        acked,
-        unacknowledged = outbox.in_flight(),
-        resent = outbox.resent,
-        transitions_per_s = format!("{:.0}", acked as f64 / started.elapsed().as_secs_f64()),
-        weights = weights_in,
-        weights_ms_p50 = format!("{:.2}", latency.quantile(0.5)),
-        weights_ms_p99 = format!("{:.2}", latency.quantile(0.99)),
-        "relay stopped: {stop}"
+        &outbox,
+        transitions.publishers(),
+        &format!("relay stopped: {stop}"),
     );
     Ok(())
 }
