@@ -41,6 +41,9 @@ pub struct EvalResult {
     pub gripper_jerk: f64,
     /// Mean over episodes of the actuator energy Σ|τ·q̇|Δt (J).
     pub energy_j: f64,
+    /// Episodes whose simulation diverged (counted as failures at the
+    /// distance of their last good step; the env is rebuilt).
+    pub diverged: usize,
 }
 
 /// The per-episode motion measures of [`EvalResult`], accumulated step by step.
@@ -175,7 +178,22 @@ pub fn evaluate_observed(
             for (d, s) in action.iter_mut().zip(&act32) {
                 *d = f64::from(*s).clamp(-1.0, 1.0);
             }
-            let out = env.step(&action)?;
+            let out = match env.step(&action) {
+                Ok(out) => out,
+                Err(EnvError::Diverged(why)) => {
+                    tracing::warn!(
+                        episode = k,
+                        seed = ep_seed,
+                        "evaluation episode abandoned: {why}"
+                    );
+                    r.diverged += 1;
+                    r.final_distance_mm +=
+                        1000.0 * goal_distance(&obs.achieved_goal, &obs.desired_goal);
+                    env.rebuild()?;
+                    break;
+                }
+                Err(e) => return Err(e.into()),
+            };
             motion.step(&action, grip_position(&out.obs), env.annotation(), dt);
             observer.step(k, &action, &out, env);
             r.mean_return += out.reward;

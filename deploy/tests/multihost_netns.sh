@@ -82,12 +82,12 @@ start_run() {
         $PIPER relay --side learner --run $run --config $cfg --listen tcp/0.0.0.0:7447 \
             --credentials $W/learner-creds.txt --stats-every 2 >$W/$name-relayL.log 2>&1 &
         $learner >$W/$name-learner.log 2>&1 &
-        $PIPER actor --run $run --config $cfg --actor-id 0 >$W/$name-actor0.log 2>&1 &
+        $PIPER actor --run $run --config $cfg --actor-id 0 ${ACTOR_EXTRA:-} >$W/$name-actor0.log 2>&1 &
         wait"
     host "$A" "$name-hostA" "
         $PIPER relay --side actor --host 1 --run $run --config $cfg --connect tcp/10.77.0.1:7447 \
             --credentials $W/host1-creds.txt --stats-every 2 >$W/$name-relayA.log 2>&1 &
-        $PIPER actor --run $run --config $cfg --actor-id 1 --learner-timeout 60 >$W/$name-actor1.log 2>&1 &
+        $PIPER actor --run $run --config $cfg --actor-id 1 --learner-timeout 60 ${ACTOR_EXTRA:-} >$W/$name-actor1.log 2>&1 &
         wait"
 }
 
@@ -145,8 +145,8 @@ down_at=$SECONDS
 wait_for 15 "$W/fault-relayL.log" 'actor host lost'
 echo "ok: host 1 reported lost after $((SECONDS - down_at)) s"
 sleep $((10 - (SECONDS - down_at) > 0 ? 10 - (SECONDS - down_at) : 0))
-ip -n "$A" link set "vA$ID" up
 before=$(grep -c 'actor host joined' "$W/fault-relayL.log")
+ip -n "$A" link set "vA$ID" up
 end=$((SECONDS + 30))
 until [ "$(grep -c 'actor host joined' "$W/fault-relayL.log")" -gt "$before" ]; do
     [ $SECONDS -lt $end ] || fail "host 1 did not come back within 30 s of the link"
@@ -182,9 +182,11 @@ check(bool(tot) and "sequence_breaks=0" in tot[-1] and "rejected=0" in tot[-1],
 check(bool(stop) and "in_flight=0" in stop[-1], "nothing left unacknowledged on the actor host")
 sys.exit(0 if ok else 1)
 PY
-echo "== throughput: the same two hosts, a learner that keeps up (one update per 100 transitions)"
-printf '[off_policy]\ntrain_freq = 100\n' >"$W/fast.toml"
-start_run speed 30000 "$W/fast.toml"
+echo "== throughput: the same two hosts, synthetic actors (copies of one real step) and a learner that keeps up"
+# One update per 1000 transitions: the learner is a sink; each host's actor
+# publishes as fast as its transport takes records.
+printf '[run]\neval_every = 1000000\n[off_policy]\ntrain_freq = 1000\n' >"$W/fast.toml"
+ACTOR_EXTRA=--synthetic start_run speed 100000 "$W/fast.toml"
 finish_run speed
 python3 - "$W/speed/summary.json" "$W/speed-relayA.log" "$(nproc)" "$(cut -d' ' -f1 /proc/loadavg)" <<'PY' || fail "throughput"
 import json, re, sys
@@ -198,7 +200,7 @@ print(f"{'host':<28}{'transitions':>12}{'per s':>10}")
 print(f"{'0 (shared memory)':<28}{by_host.get(0, 0):>12}{by_host.get(0, 0) / wall:>10.0f}")
 print(f"{'1 (relay over the veth)':<28}{by_host.get(1, 0):>12}{by_host.get(1, 0) / wall:>10.0f}")
 print(f"weights to host 1: latency p50 {p50} ms, p99 {p99} ms (same clock)")
-print(f"one actor per host, 1 env each, {wall:.0f} s; {sys.argv[3]} cores, load {sys.argv[4]}")
+print(f"one synthetic actor per host, {wall:.0f} s; {sys.argv[3]} cores, load {sys.argv[4]}")
 sys.exit(0 if by_host.get(1, 0) > 0 else 1)
 PY
 echo "multihost netns test: passed"

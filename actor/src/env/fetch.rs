@@ -155,6 +155,7 @@ pub fn assets_dir() -> PathBuf {
 
 /// A Fetch environment.
 pub struct FetchEnv {
+    config: EnvConfig,
     params: TaskParams,
     control: ControlMode,
     locked: Locked,
@@ -272,6 +273,7 @@ impl FetchEnv {
         };
         let nv = model.nv;
         Ok(FetchEnv {
+            config: config.clone(),
             control: config.control,
             scratch: ObsScratch::new(nv),
             torque: control::torque_affine(&control::EFFORT_LIMITS),
@@ -306,6 +308,14 @@ impl FetchEnv {
             locked,
             params,
         })
+    }
+
+    /// Builds this environment anew from its configuration (after
+    /// [`EnvError::Diverged`]: the physics engine's state may hold NaNs);
+    /// reset it before stepping.
+    pub fn rebuild(&mut self) -> Result<(), EnvError> {
+        *self = FetchEnv::new(&self.config)?;
+        Ok(())
     }
 
     /// The task's parameters.

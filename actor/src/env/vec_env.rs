@@ -34,7 +34,6 @@ pub struct VecStep {
 /// Several [`FetchEnv`]s of one configuration.
 pub struct VecEnv {
     envs: Vec<FetchEnv>,
-    config: EnvConfig,
     base_seed: u64,
     episodes: Vec<u64>,
 }
@@ -47,7 +46,6 @@ impl VecEnv {
             .collect::<Result<Vec<_>, _>>()?;
         Ok(VecEnv {
             envs,
-            config: config.clone(),
             base_seed: 0,
             episodes: vec![0; n],
         })
@@ -150,7 +148,7 @@ impl VecEnv {
                         a.qd.as_slice(),
                         action
                     );
-                    *env = FetchEnv::new(&self.config)?;
+                    env.rebuild()?;
                     self.episodes[i] += 1;
                     let seed = episode_seed(self.base_seed, i, self.episodes[i]);
                     out.push(VecStep {

@@ -78,6 +78,11 @@ pub struct ActorArgs {
     /// records (alternately a NaN observation and a wrong `obs_dim`).
     #[arg(long, default_value_t = 0, hide = true)]
     pub inject_bad: u64,
+    /// Benchmarking the transport: after one real step, publish copies of
+    /// its records (renumbered as consecutive 50-step episodes) as fast as
+    /// the transport takes them, without stepping the environments.
+    #[arg(long, hide = true)]
+    pub synthetic: bool,
 }
 
 /// Why an actor stopped cleanly.
@@ -153,6 +158,8 @@ pub fn run(args: &ActorArgs) -> Result<()> {
         last_stats: (Instant::now(), 0),
         start_unix_ns: unix_time_ns(),
         inject_left: args.inject_bad,
+        synthetic: args.synthetic.then(Vec::new),
+        synthetic_steps: 0,
         node,
     };
     let connect = seconds("--connect-timeout", args.connect_timeout)?;
@@ -202,6 +209,9 @@ struct Actor {
     last_stats: (Instant, u64),
     start_unix_ns: u64,
     inject_left: u64,
+    /// `--synthetic`: the records of the one real step, copied from then on.
+    synthetic: Option<Vec<Transition>>,
+    synthetic_steps: u64,
     node: PiperNode,
 }
 
@@ -243,7 +253,7 @@ impl Actor {
             {
                 return Ok(stop);
             }
-            self.worker.step(&mut self.out).map_err(|e| self.err(e))?;
+            self.next_records()?;
             self.steps_on_version += 1;
             let out = std::mem::take(&mut self.out);
             for t in &out {
@@ -357,6 +367,34 @@ impl Actor {
                 return Ok(Some(stop));
             }
         }
+    }
+
+    /// The next step's records: the environments' (or, with `--synthetic`,
+    /// copies of the first step's, renumbered).
+    fn next_records(&mut self) -> Result<()> {
+        if self.synthetic.is_none() {
+            return self.worker.step(&mut self.out).map_err(|e| self.err(e));
+        }
+        let (id, run) = (self.id, self.run.clone());
+        let Some(template) = &mut self.synthetic else {
+            return Ok(());
+        };
+        if template.is_empty() {
+            self.worker
+                .step(template)
+                .map_err(|e| anyhow!("actor {id} on run '{run}': {e}"))?;
+        }
+        let k = self.synthetic_steps;
+        self.synthetic_steps += 1;
+        for t in template.iter() {
+            let mut r = *t;
+            r.episode = k / 50;
+            r.step = (k % 50) as u32;
+            r.truncated = u8::from(k % 50 == 49);
+            r.policy_version = self.version;
+            self.out.push(r);
+        }
+        Ok(())
     }
 
     fn maybe_inject(&mut self, t: &Transition) -> Result<()> {
