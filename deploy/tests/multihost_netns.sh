@@ -165,8 +165,8 @@ print("final success", s["final_success"], "transitions by host", by_host,
       "rejected", d["rejected_transport"])
 relay_l = open(sys.argv[2]).read()
 relay_a = open(sys.argv[3]).read()
-tot = re.findall(r"relay \(learner host\) totals.*", relay_l)
-print(tot[-1] if tot else "no learner-host totals")
+tot = re.findall(r"relay stopped.*host=1 .*", relay_l)
+print(tot[-1] if tot else "no learner-host stop line for host 1")
 stop = re.findall(r"relay stopped.*", relay_a)
 print(stop[-1] if stop else "no actor-host stop line")
 ok = True

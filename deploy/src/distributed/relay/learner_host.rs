@@ -15,7 +15,7 @@
 //!   whose liveliness token expires (the link lease) is reported lost, and
 //!   its stream resumes where it stopped if it comes back.
 
-use super::stream::{Inbox, InboxCounts};
+use super::stream::Inbox;
 use super::wire::{Down, Keys, Up, decode, encode, unpack};
 use super::{RelayArgs, open_session};
 use crate::distributed::{env_dims, ipc_config, policy_spec, read_config, seconds};
@@ -87,9 +87,6 @@ struct Uplink {
     acks: BTreeMap<u32, Publisher<'static>>,
     /// The last delivered (episode, step) of each (actor, env).
     last_step: BTreeMap<(u32, u32), (u64, u32)>,
-    /// Delivered records that neither continue their episode nor start a
-    /// later one (an end-to-end check of exactly-once, in-order delivery).
-    sequence_breaks: u64,
     learner_timeout: Duration,
     shared: Arc<Shared>,
 }
@@ -196,7 +193,7 @@ impl Uplink {
             let continues = t.episode == episode && t.step == step + 1;
             let next = t.episode > episode && t.step == 0;
             if !(continues || next) {
-                self.sequence_breaks += 1;
+                self.inbox(host).counts.sequence_breaks += 1;
                 tracing::warn!(
                     host,
                     actor = t.actor,
@@ -246,22 +243,10 @@ impl Uplink {
                 ahead = c.ahead,
                 rejected = c.rejected,
                 streams = c.epochs,
+                sequence_breaks = c.sequence_breaks,
                 "{what}"
             );
         }
-    }
-
-    fn totals(&self) -> InboxCounts {
-        let mut t = InboxCounts::default();
-        for inbox in self.inboxes.values() {
-            let c = inbox.counts;
-            t.delivered += c.delivered;
-            t.duplicates += c.duplicates;
-            t.ahead += c.ahead;
-            t.rejected += c.rejected;
-            t.epochs += c.epochs;
-        }
-        t
     }
 }
 
@@ -423,7 +408,6 @@ pub fn run(args: &RelayArgs) -> Result<()> {
         inboxes: BTreeMap::new(),
         acks: BTreeMap::new(),
         last_step: BTreeMap::new(),
-        sequence_breaks: 0,
         learner_timeout,
         shared: Arc::clone(&shared),
     };
@@ -461,14 +445,5 @@ pub fn run(args: &RelayArgs) -> Result<()> {
     let stop = result?;
     down?;
     uplink.log(&format!("relay stopped: {stop}"));
-    let c = uplink.totals();
-    tracing::info!(
-        delivered = c.delivered,
-        duplicates = c.duplicates,
-        ahead = c.ahead,
-        rejected = c.rejected,
-        sequence_breaks = uplink.sequence_breaks,
-        "relay (learner host) totals"
-    );
     Ok(())
 }

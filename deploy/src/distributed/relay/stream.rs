@@ -132,6 +132,10 @@ pub struct InboxCounts {
     pub rejected: u64,
     /// Streams started (relay incarnations of that host).
     pub epochs: u64,
+    /// Delivered records that neither continue their (actor, env) episode
+    /// nor start a later one: an end-to-end check of exactly-once, in-order
+    /// delivery (counted by the learner host's relay).
+    pub sequence_breaks: u64,
 }
 
 /// The learner host's side of one actor host's stream.
