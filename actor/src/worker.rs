@@ -254,20 +254,22 @@ impl ActorWorker {
             ));
         })?;
         for (i, r) in results.into_iter().enumerate() {
-            if let Some(why) = &r.diverged {
-                self.stats.diverged += 1;
-                tracing::warn!(
-                    actor,
-                    diverged = self.stats.diverged,
-                    "episode abandoned: {why}"
-                );
-                self.steps_in_episode[i] = 0;
-                if let Some(first) = r.reset_obs {
-                    self.obs[i] = first;
+            let outcome = match r.outcome {
+                Ok(outcome) => outcome,
+                Err(why) => {
+                    self.stats.diverged += 1;
+                    tracing::warn!(
+                        actor,
+                        diverged = self.stats.diverged,
+                        "episode abandoned: {why}"
+                    );
+                    self.steps_in_episode[i] = 0;
+                    if let Some(first) = r.reset_obs {
+                        self.obs[i] = first;
+                    }
+                    continue;
                 }
-                continue;
-            }
-            let Some(outcome) = r.outcome else { continue };
+            };
             self.stats.steps += 1;
             match r.reset_obs {
                 Some(first) => {

@@ -398,10 +398,9 @@ fn a_diverged_simulation_abandons_the_episode_and_rebuilds_the_env() {
     v.env_mut(0).expect("env 0").set_cartesian_gains(wild);
     let actions = vec![vec![1.0, 0.0, 0.0, 0.0]; 2];
     let steps = v.step(&actions).expect("step");
-    let why = steps[0].diverged.as_deref().expect("diverged");
+    let why = steps[0].outcome.as_ref().expect_err("diverged");
     assert!(why.contains("env 0, episode 0"), "{why}");
-    assert!(steps[0].outcome.is_none());
-    assert!(steps[1].diverged.is_none() && steps[1].outcome.is_some());
+    assert!(steps[1].outcome.is_ok());
     assert_eq!(v.episodes(), &[1, 0]);
     let mut fresh = FetchEnv::new(&config).expect("env");
     let next = fresh
@@ -410,7 +409,7 @@ fn a_diverged_simulation_abandons_the_episode_and_rebuilds_the_env() {
     assert_eq!(steps[0].reset_obs.as_ref(), Some(&next));
     assert_eq!(v.envs()[0].cartesian_gains(), fresh.cartesian_gains());
     let again = v.step(&actions).expect("step");
-    assert!(again.iter().all(|s| s.diverged.is_none()));
+    assert!(again.iter().all(|s| s.outcome.is_ok()));
 }
 
 #[test]

@@ -444,7 +444,7 @@ impl FetchEnv {
         }
         finite("action", action)?;
         // From here the request is valid: what fails is the simulation.
-        self.advance(action).map_err(|e| {
+        self.advance(t, action).map_err(|e| {
             self.t = None;
             match e {
                 EnvError::Diverged(_) => e,
@@ -453,11 +453,8 @@ impl FetchEnv {
         })
     }
 
-    /// One validated step of [`FetchEnv::step`].
-    fn advance(&mut self, action: &[f64]) -> Result<StepOutcome, EnvError> {
-        let Some(t) = self.t else {
-            return Err(EnvError::Input("step before reset".into()));
-        };
+    /// One validated step of [`FetchEnv::step`], the episode's step `t`.
+    fn advance(&mut self, t: usize, action: &[f64]) -> Result<StepOutcome, EnvError> {
         let mut clipped = [0.0; N];
         for (c, x) in clipped.iter_mut().zip(action) {
             *c = x.clamp(-1.0, 1.0);

@@ -20,15 +20,13 @@ pub fn episode_seed(base: u64, index: usize, episode: u64) -> u64 {
 /// The result of stepping one environment of a [`VecEnv`].
 #[derive(Clone, Debug)]
 pub struct VecStep {
-    /// The step itself (its `obs` is the episode's last one when truncated).
-    /// `None` when the simulation diverged: there is no step to record.
-    pub outcome: Option<StepOutcome>,
+    /// The step itself (its `obs` is the episode's last one when truncated),
+    /// or why there is none: the simulation diverged, the episode was
+    /// abandoned and the environment rebuilt and reset to its next episode.
+    pub outcome: Result<StepOutcome, String>,
     /// When the episode ended (or was abandoned): the first observation of
     /// the next one.
     pub reset_obs: Option<Observation>,
-    /// Why the episode was abandoned: the simulation diverged (the
-    /// environment was rebuilt and reset to its next episode).
-    pub diverged: Option<String>,
 }
 
 /// Several [`FetchEnv`]s of one configuration.
@@ -152,9 +150,8 @@ impl VecEnv {
                     self.episodes[i] += 1;
                     let seed = episode_seed(self.base_seed, i, self.episodes[i]);
                     out.push(VecStep {
-                        outcome: None,
+                        outcome: Err(why),
                         reset_obs: Some(env.reset(seed, &ResetOverrides::default())?),
-                        diverged: Some(why),
                     });
                     continue;
                 }
@@ -169,9 +166,8 @@ impl VecEnv {
                 None
             };
             out.push(VecStep {
-                outcome: Some(outcome),
+                outcome: Ok(outcome),
                 reset_obs,
-                diverged: None,
             });
         }
         Ok(out)

@@ -372,17 +372,13 @@ impl Actor {
     /// The next step's records: the environments' (or, with `--synthetic`,
     /// copies of the first step's, renumbered).
     fn next_records(&mut self) -> Result<()> {
-        if self.synthetic.is_none() {
+        let Some(template) = self.synthetic.as_mut() else {
             return self.worker.step(&mut self.out).map_err(|e| self.err(e));
-        }
-        let (id, run) = (self.id, self.run.clone());
-        let Some(template) = &mut self.synthetic else {
-            return Ok(());
         };
         if template.is_empty() {
             self.worker
                 .step(template)
-                .map_err(|e| anyhow!("actor {id} on run '{run}': {e}"))?;
+                .map_err(|e| anyhow!("actor {} on run '{}': {e}", self.id, self.run))?;
         }
         let k = self.synthetic_steps;
         self.synthetic_steps += 1;

@@ -141,15 +141,18 @@ pub fn run(args: &RelayArgs) -> Result<()> {
     tracing::info!(host, run = %args.run, "relay (actor host) connected");
 
     let put = |m: &Up| -> Result<()> { up.put(encode(m)?).wait().map_err(z("send")) };
-    let send_batches = |batches: Vec<Sent>, epoch: u64| -> Result<()> {
+    // Sends `batches` of stream `epoch`; returns how many.
+    let send_batches = |batches: &mut dyn Iterator<Item = &Sent>, epoch: u64| -> Result<usize> {
+        let mut n = 0;
         for s in batches {
             put(&Up::Batch {
                 epoch,
                 first_seq: s.first_seq,
                 records: pack(&s.records),
             })?;
+            n += 1;
         }
-        Ok(())
+        Ok(n)
     };
 
     let mut outbox = Outbox::new(rand::rng().random(), WINDOW);
@@ -217,28 +220,23 @@ pub fn run(args: &RelayArgs) -> Result<()> {
             reachable = m.matching();
             tracing::info!(host, reachable, "learner host reachability");
         }
+        let epoch = outbox.epoch;
         let room = outbox.room();
         if room > 0 {
             batch.clear();
             let d = transitions.drain_into(&mut batch, room)?;
             counts.taken += d.accepted as u64;
-            let sent = outbox.push(&batch);
+            // Kept in the window either way; sent now only if reachable.
+            let mut new = outbox.push(&batch);
             if reachable {
-                send_batches(sent, outbox.epoch)?;
+                send_batches(&mut new, epoch)?;
             }
         }
-        let again = if reachable {
-            outbox.due_again(RESEND_AFTER, back)
-        } else {
-            Vec::new()
-        };
-        if !again.is_empty() {
-            tracing::debug!(
-                host,
-                batches = again.len(),
-                "resending unacknowledged batches"
-            );
-            send_batches(again, outbox.epoch)?;
+        if reachable {
+            let resent = send_batches(&mut outbox.due_again(RESEND_AFTER, back), epoch)?;
+            if resent > 0 {
+                tracing::debug!(host, batches = resent, "resent unacknowledged batches");
+            }
         }
         let mut ups = Vec::new();
         heartbeats.drain(|c| {

@@ -141,13 +141,8 @@ impl Uplink {
             tracing::warn!(host, "a batch of cut records; ignored");
             return Ok(());
         };
-        let fresh = self
-            .inboxes
-            .entry(host)
-            .or_default()
-            .accept(epoch, first_seq, &records)
-            .to_vec();
-        for t in &fresh {
+        let skip = self.inbox(host).accept(epoch, first_seq, records.len());
+        for t in &records[skip..] {
             match t.validate(self.obs_dim, self.action_dim) {
                 Ok(()) => {
                     self.deliver(host, t)?;

@@ -66,22 +66,20 @@ impl Outbox {
 
     /// Numbers `records` (at most [`Outbox::room`]) into batches of at most
     /// [`BATCH_RECORDS`], keeps them until acknowledged and returns them to send.
-    pub fn push(&mut self, records: &[Transition]) -> Vec<Sent> {
-        let mut out = Vec::new();
+    pub fn push(&mut self, records: &[Transition]) -> impl Iterator<Item = &Sent> {
+        let start = self.window.len();
         for chunk in records.chunks(BATCH_RECORDS) {
-            let s = Sent {
-                first_seq: self.next_seq,
-                records: chunk.to_vec(),
-            };
-            self.next_seq += chunk.len() as u64;
-            self.in_flight += chunk.len();
             if self.window.is_empty() {
                 self.last_progress = Instant::now();
             }
-            self.window.push_back(s.clone());
-            out.push(s);
+            self.window.push_back(Sent {
+                first_seq: self.next_seq,
+                records: chunk.to_vec(),
+            });
+            self.next_seq += chunk.len() as u64;
+            self.in_flight += chunk.len();
         }
-        out
+        self.window.range(start..)
     }
 
     /// Takes an acknowledgement: every record before `next_seq` arrived.
@@ -107,13 +105,14 @@ impl Outbox {
 
     /// The unacknowledged batches to send again, in order, if nothing was
     /// acknowledged for `after`, or at once with `force` (the link is back).
-    pub fn due_again(&mut self, after: Duration, force: bool) -> Vec<Sent> {
-        if self.window.is_empty() || !(force || self.last_progress.elapsed() >= after) {
-            return Vec::new();
+    pub fn due_again(&mut self, after: Duration, force: bool) -> impl Iterator<Item = &Sent> {
+        let due = !self.window.is_empty() && (force || self.last_progress.elapsed() >= after);
+        let n = if due { self.window.len() } else { 0 };
+        if due {
+            self.last_progress = Instant::now();
+            self.resent += n as u64;
         }
-        self.last_progress = Instant::now();
-        self.resent += self.window.len() as u64;
-        self.window.iter().cloned().collect()
+        self.window.range(..n)
     }
 }
 
@@ -148,19 +147,16 @@ pub struct Inbox {
 }
 
 impl Inbox {
-    /// The records of a batch not seen before, in order (empty for a
-    /// duplicate or a gap). A batch of another epoch starts a new stream.
-    pub fn accept<'a>(
-        &mut self,
-        epoch: u64,
-        first_seq: u64,
-        records: &'a [Transition],
-    ) -> &'a [Transition] {
+    /// How many leading records of a batch of `len` records were handled
+    /// already: the batch's new records are `records[skip..]`, in order
+    /// (none, `skip = len`, for a duplicate or a batch ahead of a lost
+    /// one). A batch of another epoch starts a new stream.
+    pub fn accept(&mut self, epoch: u64, first_seq: u64, len: usize) -> usize {
         if self.epoch != Some(epoch) {
             if first_seq != 0 {
                 // The start of a new stream was lost: wait for the resend.
                 self.counts.ahead += 1;
-                return &[];
+                return len;
             }
             self.epoch = Some(epoch);
             self.next_seq = 0;
@@ -168,11 +164,11 @@ impl Inbox {
         }
         if first_seq > self.next_seq {
             self.counts.ahead += 1;
-            return &[];
+            return len;
         }
-        let skip = ((self.next_seq - first_seq) as usize).min(records.len());
+        let skip = ((self.next_seq - first_seq) as usize).min(len);
         self.counts.duplicates += skip as u64;
-        &records[skip..]
+        skip
     }
 
     /// Marks the next record of the stream as handled (delivered or rejected).
@@ -202,7 +198,8 @@ mod tests {
 
     /// Delivers what the inbox accepts, returning the step numbers.
     fn deliver(inbox: &mut Inbox, epoch: u64, s: &Sent, seen: &mut Vec<u32>) {
-        for t in inbox.accept(epoch, s.first_seq, &s.records) {
+        let skip = inbox.accept(epoch, s.first_seq, s.records.len());
+        for t in &s.records[skip..] {
             seen.push(t.step);
             inbox.advance();
         }
@@ -213,7 +210,7 @@ mod tests {
         let mut out = Outbox::new(7, 100);
         let mut inbox = Inbox::default();
         let mut seen = Vec::new();
-        let first = out.push(&records(0, 70)); // 3 batches: 32, 32, 6
+        let first: Vec<Sent> = out.push(&records(0, 70)).cloned().collect(); // 3 batches: 32, 32, 6
         assert_eq!(first.len(), 3);
         assert_eq!(out.room(), 30);
         // Batch 0 arrives, batch 1 is lost, batch 2 arrives (a gap).
@@ -223,7 +220,7 @@ mod tests {
         let (e, next) = inbox.ack().expect("ack");
         assert_eq!(out.ack(e, next), 32);
         // No further acknowledgement: everything left is sent again, in order.
-        let again = out.due_again(Duration::ZERO, false);
+        let again: Vec<Sent> = out.due_again(Duration::ZERO, false).cloned().collect();
         assert_eq!(again.len(), 2);
         for s in &again {
             deliver(&mut inbox, 7, s, &mut seen);
@@ -237,13 +234,13 @@ mod tests {
         let (e, next) = inbox.ack().expect("ack");
         assert_eq!(out.ack(e, next), 38);
         assert_eq!(out.in_flight(), 0);
-        assert!(out.due_again(Duration::ZERO, true).is_empty());
+        assert_eq!(out.due_again(Duration::ZERO, true).count(), 0);
         // A stale acknowledgement of another stream changes nothing.
-        out.push(&records(70, 5));
+        out.push(&records(70, 5)).for_each(drop);
         assert_eq!(out.ack(8, 1000), 0);
         // A restarted sender (new epoch) starts a new stream at 0.
         let mut restarted = Outbox::new(9, 100);
-        let s = restarted.push(&records(0, 3));
+        let s: Vec<Sent> = restarted.push(&records(0, 3)).cloned().collect();
         deliver(&mut inbox, 9, &s[0], &mut seen);
         assert_eq!(inbox.ack(), Some((9, 3)));
         assert_eq!(inbox.counts.epochs, 2);
@@ -253,13 +250,13 @@ mod tests {
     fn a_resend_is_due_only_after_the_timeout_without_progress() {
         let mut out = Outbox::new(1, 10);
         assert!(
-            out.due_again(Duration::ZERO, true).is_empty(),
+            out.due_again(Duration::ZERO, true).count() == 0,
             "nothing in flight"
         );
-        out.push(&records(0, 10));
+        out.push(&records(0, 10)).for_each(drop);
         assert_eq!(out.room(), 0);
-        assert!(out.due_again(Duration::from_secs(60), false).is_empty());
-        assert_eq!(out.due_again(Duration::from_secs(60), true).len(), 1);
+        assert_eq!(out.due_again(Duration::from_secs(60), false).count(), 0);
+        assert_eq!(out.due_again(Duration::from_secs(60), true).count(), 1);
         assert_eq!(out.resent, 1);
     }
 }
