@@ -294,10 +294,24 @@ impl ActorWorker {
 pub enum WorkerError {
     /// The environment rejected the step.
     #[error("environment: {0}")]
-    Env(#[from] EnvError),
+    Env(EnvError),
     /// The policy could not be evaluated.
     #[error("policy: {0}")]
-    Policy(#[from] PolicyError),
+    Policy(PolicyError),
+}
+
+// By hand, not `#[from]`: that would also make the inner error the
+// `source`, and an error chain (`{:#}`) would print its text twice.
+impl From<EnvError> for WorkerError {
+    fn from(e: EnvError) -> WorkerError {
+        WorkerError::Env(e)
+    }
+}
+
+impl From<PolicyError> for WorkerError {
+    fn from(e: PolicyError) -> WorkerError {
+        WorkerError::Policy(e)
+    }
 }
 
 #[cfg(test)]
@@ -306,6 +320,18 @@ mod tests {
     use crate::env::control::ControlMode;
     use crate::env::fetch::Preset;
     use piper_protocol::policy::PolicyKind;
+
+    #[test]
+    fn an_error_chain_names_each_cause_once() {
+        use std::error::Error;
+        let e = WorkerError::from(EnvError::Diverged("tau[0] is NaN".into()));
+        assert_eq!(
+            e.to_string(),
+            "environment: the simulation diverged: tau[0] is NaN"
+        );
+        // The text already holds the cause: no source to print it again.
+        assert!(e.source().is_none());
+    }
 
     /// Actions of 20 steps of a worker running a policy whose action is
     /// always 0 (a deterministic head with zero weights), at `random_eps`.

@@ -120,10 +120,10 @@ pub struct BodyPose<'a> {
 #[derive(Debug, thiserror::Error)]
 pub enum EnvError {
     /// The task model could not be read or reduced.
-    #[error("{0}")]
+    #[error(transparent)]
     Oracle(#[from] OracleError),
     /// The scene could not be built or fed.
-    #[error("{0}")]
+    #[error(transparent)]
     Scene(#[from] SceneError),
     /// A malformed request (wrong length, NaN, step before reset, …).
     #[error("{0}")]
