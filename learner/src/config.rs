@@ -9,6 +9,7 @@ use crate::algo::ppo::PpoConfig;
 use crate::algo::sac::SacConfig;
 use crate::algo::td3::Td3Config;
 use crate::algo::tqc::TqcConfig;
+use crate::device::ComputeDevice;
 use crate::physics::PhysicsConfig;
 use serde::{Deserialize, Serialize};
 
@@ -92,6 +93,9 @@ pub struct NetConfig {
     pub normalize: bool,
     /// Clip of normalised inputs.
     pub obs_clip: f32,
+    /// Where the learner computes: `cpu` (default) or `gpu` (a build with
+    /// `--features gpu`; see [`crate::device`]).
+    pub device: ComputeDevice,
 }
 
 impl Default for NetConfig {
@@ -103,6 +107,7 @@ impl Default for NetConfig {
             gamma: 0.95,
             normalize: true,
             obs_clip: 10.0,
+            device: ComputeDevice::Cpu,
         }
     }
 }
@@ -250,6 +255,12 @@ impl TrainConfig {
         }
         if self.net.actor_hidden.len() > 4 || self.net.critic_hidden.len() > 4 {
             return bad("net.actor_hidden", "at most 4 hidden layers");
+        }
+        if self.net.device == ComputeDevice::Gpu && !crate::device::GPU_BUILT {
+            return bad(
+                "net.device",
+                "\"gpu\" needs a binary built with `cargo build --release --features gpu`",
+            );
         }
         if self.off_policy.batch_size == 0 {
             return bad("off_policy.batch_size", "must be at least 1");

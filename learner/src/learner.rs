@@ -16,6 +16,7 @@ use crate::algo::tqc::Tqc;
 use crate::algo::{ActorPenalty, CheckpointError, Common, Losses, OffPolicy};
 use crate::batch::{InputNorm, Row, TensorBatch, tensor_batch};
 use crate::config::{Algo, TrainConfig};
+use crate::device::DeviceError;
 use crate::nets::params::flat_params;
 use crate::noise::LearnerRng;
 use crate::normalize::RunningNorm;
@@ -94,8 +95,13 @@ impl Learner {
     /// A fresh learner for `cfg` on an environment of `dims`; `reward`
     /// recomputes rewards of relabelled goals (the env's `compute_reward`).
     /// burn's generator is seeded with `cfg.run.seed` for the initial weights.
-    pub fn new(cfg: &TrainConfig, dims: EnvDims, reward: Box<RewardFn>) -> Learner {
-        let device = Device::flex();
+    /// Fails only if `cfg.net.device` cannot be opened.
+    pub fn new(
+        cfg: &TrainConfig,
+        dims: EnvDims,
+        reward: Box<RewardFn>,
+    ) -> Result<Learner, DeviceError> {
+        let device = crate::device::open(cfg.net.device)?;
         let input_dim = dims.obs_dim + GOAL;
         let common = Common {
             gamma: cfg.net.gamma,
@@ -149,7 +155,7 @@ impl Learner {
         } else {
             cfg.off_policy.buffer_size
         };
-        Learner {
+        Ok(Learner {
             replay: Replay::new(
                 ReplayConfig {
                     capacity: replay_capacity,
@@ -171,7 +177,7 @@ impl Learner {
             dims,
             algo,
             device,
-        }
+        })
     }
 
     /// PIPER's physics module, when enabled.

@@ -6,14 +6,17 @@
 //! - [`batch`]: replay samples → tensors;
 //! - [`algo`]: SAC, TD3, TQC (off-policy) and PPO, one file each.
 //!
-//! The code runs on burn's `flex` CPU backend; it names no backend type, so
-//! another burn device (e.g. a GPU one, behind a cargo feature) is a change
-//! of the `Device` the caller passes, not of this crate.
+//! - [`device`]: burn's `flex` CPU backend, or its `wgpu` GPU backend in a
+//!   build with `--features gpu` (`net.device`).
+//!
+//! The code names no backend type: every tensor lives on the `Device`
+//! [`device::open`] gives for the run's configuration.
 
 pub mod algo;
 pub mod alloc;
 pub mod batch;
 pub mod config;
+pub mod device;
 pub mod learner;
 pub mod nets;
 pub mod noise;

@@ -6,6 +6,7 @@ use piper_learner::algo::entropy::{Entropy, target_entropy};
 use piper_learner::algo::scalar;
 use piper_learner::algo::tqc::{quantile_huber_loss, truncated_pool};
 use piper_learner::config::{Algo, TrainConfig};
+use piper_learner::device::{ComputeDevice, GPU_BUILT};
 use piper_learner::learner::{EnvDims, Learner};
 use piper_learner::nets::policy::PolicyNet;
 use piper_protocol::policy::{PolicyKind, PolicySpec};
@@ -153,7 +154,12 @@ fn sparse(a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]) {
 }
 
 fn learner(algo: Algo) -> Learner {
+    learner_on(algo, ComputeDevice::Cpu)
+}
+
+fn learner_on(algo: Algo, device: ComputeDevice) -> Learner {
     let mut cfg = TrainConfig::default();
+    cfg.net.device = device;
     cfg.run.algo = algo;
     cfg.run.seed = 11;
     cfg.off_policy.learning_starts = 100;
@@ -170,7 +176,7 @@ fn learner(algo: Algo) -> Learner {
         max_episode_steps: 50,
         free_dofs: 7,
     };
-    Learner::new(&cfg, dims, Box::new(sparse))
+    Learner::new(&cfg, dims, Box::new(sparse)).expect("a CPU learner")
 }
 
 #[test]
@@ -222,6 +228,68 @@ fn every_algorithm_updates_finitely_and_resumes_exactly() {
     }
 }
 
+/// The learner on burn's wgpu backend (a build with `--features gpu`)
+/// continues a CPU checkpoint like the CPU does, up to float
+/// reassociation. Where the build has no GPU backend or the machine no
+/// adapter it says so and checks nothing.
+#[test]
+fn the_gpu_backend_continues_a_cpu_checkpoint_alike() {
+    if !GPU_BUILT {
+        eprintln!("skipped: built without `--features gpu`");
+        return;
+    }
+    if let Err(e) = piper_learner::device::open(ComputeDevice::Gpu) {
+        eprintln!("skipped: {e}");
+        return;
+    }
+    for algo in [Algo::Sac, Algo::Td3, Algo::Tqc, Algo::Ppo] {
+        let mut cpu = learner(algo);
+        for t in episodes(4, 0) {
+            cpu.ingest(&t).expect("valid");
+        }
+        cpu.train(u64::MAX).expect("trained");
+        let dir = std::env::temp_dir().join(format!("piper-gpu-{algo}-{}", std::process::id()));
+        cpu.save(&dir).expect("save");
+        let mut gpu = learner_on(algo, ComputeDevice::Gpu);
+        gpu.load(&dir).expect("a CPU checkpoint loads on the GPU");
+        let w0 = cpu.policy_weights();
+        assert_eq!(gpu.policy_weights(), w0, "{algo}: loaded exactly");
+        let version = cpu.policy_version();
+        for t in episodes(2, 1) {
+            let t = Transition {
+                policy_version: version,
+                ..t
+            };
+            cpu.ingest(&t).expect("valid");
+            gpu.ingest(&t).expect("valid");
+        }
+        cpu.train(u64::MAX).expect("trained");
+        gpu.train(u64::MAX).expect("trained on the GPU");
+        let (wc, wg) = (cpu.policy_weights(), gpu.policy_weights());
+        // The network's parameters follow the normaliser's mean and scale.
+        let skip = 2 * (10 + piper_protocol::transition::GOAL);
+        let (wc, wg, w0) = (&wc[skip..], &wg[skip..], &w0[skip..]);
+        let n = wc.len() as f32;
+        let moved = wc.iter().zip(w0).map(|(a, b)| (a - b).abs()).sum::<f32>() / n;
+        let apart = wc.iter().zip(wg).map(|(a, b)| (a - b).abs()).sum::<f32>() / n;
+        let worst = wc
+            .iter()
+            .zip(wg)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f32::max);
+        eprintln!("{algo}: moved {moved:.3e}, CPU-GPU mean {apart:.3e}, worst {worst:.3e}");
+        assert!(
+            wg.iter().all(|v| v.is_finite()),
+            "{algo}: finite on the GPU"
+        );
+        assert!(
+            apart < 0.01 * moved && worst < 0.01,
+            "{algo}: the GPU update differs: mean {apart} (moved {moved}), worst {worst}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
 #[test]
 fn bad_transitions_are_rejected_counted_and_never_stored() {
     let mut l = learner(Algo::Sac);
@@ -264,7 +332,7 @@ fn td3_action_l2_shrinks_the_actions() {
             max_episode_steps: 50,
             free_dofs: 7,
         };
-        let mut l = Learner::new(&cfg, dims, Box::new(sparse));
+        let mut l = Learner::new(&cfg, dims, Box::new(sparse)).expect("a CPU learner");
         let data = episodes(8, 0);
         for t in &data {
             l.ingest(t).expect("valid");

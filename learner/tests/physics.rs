@@ -360,7 +360,7 @@ fn learner(algo: Algo, physics: Option<f32>) -> Learner {
         max_episode_steps: 50,
         free_dofs: DOF,
     };
-    Learner::new(&cfg, dims, Box::new(sparse))
+    Learner::new(&cfg, dims, Box::new(sparse)).expect("a CPU learner")
 }
 
 fn episodes() -> Vec<Transition> {

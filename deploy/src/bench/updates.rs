@@ -213,7 +213,7 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
                 "FetchPush-v4"
             }
             .into();
-            let mut l = Learner::new(&c, dims, Box::new(sparse));
+            let mut l = Learner::new(&c, dims, Box::new(sparse))?;
             let mut filler = Filler::new();
             filler.fill(&mut l, dims, 100_000)?;
             learners.push((phys, l, filler, Vec::new(), Vec::new()));

@@ -72,7 +72,7 @@ pub fn new_learner(cfg: &TrainConfig, env: &EnvConfig) -> Result<(Learner, EnvDi
     let reward = Box::new(move |a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]| {
         compute_reward(a, d, reward_type, threshold, out)
     });
-    let learner = Learner::new(cfg, dims, reward);
+    let learner = Learner::new(cfg, dims, reward)?;
     if let Some(ph) = learner.physics() {
         let (pinn_every, penalty_every) = ph.cadence();
         tracing::info!(
