@@ -5,6 +5,7 @@ mod distributed;
 mod env_cmd;
 mod eval_cmd;
 mod oracle_cmd;
+mod plot_cmd;
 mod process;
 mod reproduce;
 mod train;
@@ -53,6 +54,9 @@ enum Command {
     /// The paper's Tables 2 and 3: run the matrix of seeds, variants and
     /// tasks (resumable), then write report.md, results.json and plots.
     Reproduce(reproduce::Args),
+    /// Plot evaluation success against env steps from `metrics.csv` files
+    /// (mean ± 1 std per labelled group; SVG and PNG).
+    Plot(plot_cmd::Args),
     /// Benchmarks (environment steps/s, IPC transport).
     Bench(bench::Args),
     /// The learner process of a distributed run (`piper train` starts it;
@@ -78,6 +82,7 @@ fn main() -> ExitCode {
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval_cmd::run(&args),
         Command::View(args) => view::run(&args),
+        Command::Plot(args) => plot_cmd::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Learner(args) => distributed::learner::run(&args),
         Command::Actor(args) => distributed::actor::run(&args),

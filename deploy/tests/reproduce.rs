@@ -357,3 +357,64 @@ fn bad_names_are_clear_errors() {
     }
     assert!(!out.exists(), "nothing written");
 }
+
+/// `piper plot` draws labelled groups of `metrics.csv` files with the
+/// reproduction's figure code; bad series name what is wrong.
+#[test]
+fn piper_plot_draws_labelled_groups_and_names_bad_series() {
+    let dir = tmp("plot");
+    for (name, success) in [
+        ("a1", [0.1, 0.4, 0.9]),
+        ("a2", [0.1, 0.2, 0.7]),
+        ("b1", [0.1, 0.1, 0.2]),
+    ] {
+        hand_made_run(&dir.join(name), &success, 40.0, 1);
+    }
+    let csv = |n: &str| dir.join(n).join("metrics.csv").display().to_string();
+    let stem = dir.join("figs").join("push");
+    let plot = |series: &[String]| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_piper"));
+        c.arg("plot");
+        for s in series {
+            c.arg("--series").arg(s);
+        }
+        c.args([
+            "--title",
+            "FetchPush-v4",
+            "--subtitle",
+            "hand-made, no demonstrations",
+        ])
+        .arg("--out")
+        .arg(&stem)
+        .output()
+        .expect("run piper plot")
+    };
+    ok(&plot(&[
+        format!("energy={},{}", csv("a1"), csv("a2")),
+        format!("uniform={}", csv("b1")),
+    ]));
+    let svg = std::fs::read_to_string(stem.with_extension("svg")).expect("svg");
+    for text in [
+        "energy (2 seeds)",
+        "uniform (1 seed)",
+        "FetchPush-v4",
+        "no demonstrations",
+    ] {
+        assert!(svg.contains(text), "the SVG lacks '{text}'");
+    }
+    let png = std::fs::read(stem.with_extension("png")).expect("png");
+    assert_eq!(&png[1..4], b"PNG");
+
+    let missing = dir.join("nowhere.csv").display().to_string();
+    for (series, says) in [
+        ("no-equals-sign".to_string(), "LABEL=FILE".to_string()),
+        (format!("x={missing}"), missing.clone()),
+        ("=a.csv".to_string(), "label is empty".to_string()),
+    ] {
+        let o = plot(&[series.clone()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{series}: accepted");
+        assert!(err.contains(&says), "{series}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -338,15 +338,6 @@ fn cell(key: &CellKey, runs: &[Finished<'_>], missing: &[u64], resamples: usize)
     let st = |metric: &str, v: Vec<f64>| -> Option<Stat> {
         stat(&v, resamples, &format!("{name}/{metric}"))
     };
-    let mut points: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
-    for r in runs {
-        for row in r.rows {
-            points
-                .entry(row.env_steps)
-                .or_default()
-                .push(100.0 * row.success);
-        }
-    }
     Cell {
         table: *table,
         task: task.clone(),
@@ -371,16 +362,31 @@ fn cell(key: &CellKey, runs: &[Finished<'_>], missing: &[u64], resamples: usize)
         action_smoothness: st("smoothness", pick(&|r| r.metrics.action_smoothness)),
         gripper_jerk: st("jerk", pick(&|r| r.metrics.gripper_jerk)),
         energy_j: st("energy", pick(&|r| r.metrics.energy_j)),
-        curve: points
-            .into_iter()
-            .map(|(env_steps, v)| CurvePoint {
-                env_steps,
-                n: v.len(),
-                mean_pct: stats::mean(&v),
-                std_pp: stats::std(&v).unwrap_or(0.0),
-            })
-            .collect(),
+        curve: curve(runs.iter().map(|r| r.rows)),
     }
+}
+
+/// Success against env steps over runs: at each evaluation step the mean
+/// and std (over the runs evaluated there) of the success in %.
+pub fn curve<'a>(runs: impl IntoIterator<Item = &'a [EvalRow]>) -> Vec<CurvePoint> {
+    let mut points: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+    for rows in runs {
+        for row in rows {
+            points
+                .entry(row.env_steps)
+                .or_default()
+                .push(100.0 * row.success);
+        }
+    }
+    points
+        .into_iter()
+        .map(|(env_steps, v)| CurvePoint {
+            env_steps,
+            n: v.len(),
+            mean_pct: stats::mean(&v),
+            std_pp: stats::std(&v).unwrap_or(0.0),
+        })
+        .collect()
 }
 
 /// Per-seed scores of a cell for a claim's metric: success (%), N95 in

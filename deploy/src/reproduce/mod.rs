@@ -223,7 +223,16 @@ fn write_plots(
                 budget.name(),
                 budgets.join(", ")
             ),
-            cells,
+            series: cells
+                .iter()
+                .map(|c| plot::Series {
+                    label: plot::seeds_label(
+                        &format!("{} {}", c.algo.to_uppercase(), c.variant.label()),
+                        c.seeds.len(),
+                    ),
+                    curve: &c.curve,
+                })
+                .collect(),
         };
         plot::write(&fig, &dir.join(&stem))?;
         refs.push(report::PlotRef { table, env, stem });

@@ -1,15 +1,22 @@
 //! Learning-curve figures with plotters: evaluation success against env
-//! steps, the mean over seeds with a ±1 std band, one line per (algorithm,
-//! variant), one figure per task and env physics, as SVG and PNG. The PNG's
+//! steps, the mean over seeds with a ±1 std band, one line per series (the
+//! reproduction: per algorithm and variant, one figure per task and env
+//! physics; `piper plot`: per labelled group of `metrics.csv` files), as
+//! SVG and PNG. The PNG's
 //! text is drawn with the committed DejaVu Sans (`deploy/assets/fonts`,
 //! rendered by ab_glyph: no system font libraries).
 
-use super::aggregate::Cell;
+use super::aggregate::CurvePoint;
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
+
+/// `"<name> (<n> seed[s])"`, the legend text of a series over `n` seeds.
+pub fn seeds_label(name: &str, n: usize) -> String {
+    format!("{name} ({n} seed{})", if n == 1 { "" } else { "s" })
+}
 
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
@@ -25,14 +32,22 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
+/// One line of a figure, with its band.
+pub struct Series<'a> {
+    /// The legend's text.
+    pub label: String,
+    /// Mean and std over the seeds per evaluation.
+    pub curve: &'a [CurvePoint],
+}
+
 /// One figure.
 pub struct Figure<'a> {
     /// First title line.
     pub title: String,
     /// Second line (budget, demonstrations).
     pub subtitle: String,
-    /// The cells drawn, each a line with its band.
-    pub cells: Vec<&'a Cell>,
+    /// The lines drawn.
+    pub series: Vec<Series<'a>>,
 }
 
 fn register_font() -> Result<()> {
@@ -65,7 +80,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure<'_>) -> R
         .titled(&fig.title, ("sans-serif", 22).into_font().color(&BLACK))
         .map_err(e)?;
     let x_max = fig
-        .cells
+        .series
         .iter()
         .flat_map(|c| c.curve.last().map(|p| p.env_steps))
         .max()
@@ -94,9 +109,9 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure<'_>) -> R
         .axis_desc_style(("sans-serif", 15))
         .draw()
         .map_err(e)?;
-    for (i, cell) in fig.cells.iter().enumerate() {
+    for (i, series) in fig.series.iter().enumerate() {
         let color = COLORS[i % COLORS.len()];
-        let pts: Vec<(f64, f64, f64)> = cell
+        let pts: Vec<(f64, f64, f64)> = series
             .curve
             .iter()
             .map(|p| (p.env_steps as f64, p.mean_pct, p.std_pp))
@@ -114,13 +129,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure<'_>) -> R
                 )))
                 .map_err(e)?;
         }
-        let n = cell.seeds.len();
-        let label = format!(
-            "{} {} ({n} seed{})",
-            cell.algo.to_uppercase(),
-            cell.variant.label(),
-            if n == 1 { "" } else { "s" }
-        );
+        let label = series.label.clone();
         chart
             .draw_series(LineSeries::new(
                 pts.iter().map(|&(x, m, _)| (x, m)),
