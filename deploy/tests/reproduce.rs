@@ -411,7 +411,7 @@ fn piper_plot_draws_labelled_groups_and_names_bad_series() {
         (format!("x={missing}"), missing.clone()),
         ("=a.csv".to_string(), "label is empty".to_string()),
     ] {
-        let o = plot(&[series.clone()]);
+        let o = plot(std::slice::from_ref(&series));
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{series}: accepted");
         assert!(err.contains(&says), "{series}: {err}");
