@@ -531,3 +531,34 @@ fn a_held_object_is_in_the_contact_torques_not_in_m() {
     assert!(rms(plain) < 0.1, "M: {}", rms(plain));
     assert!(rms(comb) > 2.0 * rms(plain), "M_comb: {}", rms(comb));
 }
+
+/// Known bug, kept as a reproduction (`cargo test --release --workspace
+/// --test env -- --ignored`): a policy driving the gripper to the edge of
+/// the arm's reach (x 1.66 m, z 0.9 m) makes the weld-like controller
+/// chatter from step 14 and the simulation diverge at step 29 (NaN torque).
+/// MuJoCo's weld holds a stretched arm still. Training and evaluation
+/// survive it (`EnvError::Diverged`: the episode is abandoned, counted, and
+/// a failure in evaluation), but the physics there is wrong.
+#[test]
+#[ignore = "known: the Cartesian controller diverges at the workspace boundary"]
+fn an_episode_at_the_edge_of_the_workspace_stays_finite() {
+    #[derive(serde::Deserialize)]
+    struct Fixture {
+        task: String,
+        seed: u64,
+        actions: Vec<[f64; 4]>,
+    }
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/diverging_push_episode.json"
+    );
+    let text = std::fs::read_to_string(path).expect("the fixture");
+    let f: Fixture = serde_json::from_str(&text).expect("fixture json");
+    let mut e = cartesian(&f.task);
+    e.reset(f.seed, &ResetOverrides::default()).expect("reset");
+    for (t, a) in f.actions.iter().enumerate() {
+        if let Err(err) = e.step(a) {
+            panic!("step {t}: {err}");
+        }
+    }
+}
