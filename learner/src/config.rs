@@ -257,10 +257,7 @@ impl TrainConfig {
             return bad("net.actor_hidden", "at most 4 hidden layers");
         }
         if self.net.device == ComputeDevice::Gpu && !crate::device::GPU_BUILT {
-            return bad(
-                "net.device",
-                "\"gpu\" needs a binary built with `cargo build --release --features gpu`",
-            );
+            return bad("net.device", crate::device::NOT_BUILT);
         }
         if self.off_policy.batch_size == 0 {
             return bad("off_policy.batch_size", "must be at least 1");

@@ -23,27 +23,18 @@ pub enum ComputeDevice {
     Gpu,
 }
 
-impl ComputeDevice {
-    /// The value's name in a config file.
-    pub fn name(self) -> &'static str {
-        match self {
-            ComputeDevice::Cpu => "cpu",
-            ComputeDevice::Gpu => "gpu",
-        }
-    }
-}
-
 /// Whether this build has the GPU backend (`--features gpu`).
 pub const GPU_BUILT: bool = cfg!(feature = "gpu");
+
+/// What a build without the GPU backend says of `net.device = "gpu"`.
+pub const NOT_BUILT: &str = "\"gpu\" needs a binary built with `cargo build --release --features gpu` \
+     (or set net.device = \"cpu\")";
 
 /// A device that cannot be opened.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum DeviceError {
     /// `gpu` asked of a build without the feature.
-    #[error(
-        "net.device = \"gpu\": this binary was built without the GPU backend; rebuild with \
-         `cargo build --release --features gpu` (or set net.device = \"cpu\")"
-    )]
+    #[error("net.device: {NOT_BUILT}")]
     NotBuilt,
     /// The wgpu runtime found no adapter or could not start on it.
     #[error("net.device = \"gpu\": no usable GPU adapter: {0}")]
@@ -86,8 +77,8 @@ mod tests {
         struct T {
             device: ComputeDevice,
         }
-        for kind in [ComputeDevice::Cpu, ComputeDevice::Gpu] {
-            let t: T = toml::from_str(&format!("device = \"{}\"", kind.name())).expect("parses");
+        for (name, kind) in [("cpu", ComputeDevice::Cpu), ("gpu", ComputeDevice::Gpu)] {
+            let t: T = toml::from_str(&format!("device = \"{name}\"")).expect("parses");
             assert_eq!(t.device, kind);
         }
         assert!(toml::from_str::<T>("device = \"tpu\"").is_err());
