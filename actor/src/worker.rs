@@ -13,7 +13,7 @@
 
 use crate::env::fetch::{EnvConfig, EnvError, Observation};
 use crate::env::scripted::Scripted;
-use crate::env::vec_env::VecEnv;
+use crate::env::vec_env::{NoStep, VecEnv};
 use crate::record::{Origin, record};
 use piper_protocol::policy::{Policy, PolicyError, PolicySpec, box_muller, policy_input};
 use piper_protocol::transition::Transition;
@@ -79,7 +79,6 @@ pub struct ActorWorker {
     cfg: WorkerConfig,
     envs: VecEnv,
     obs: Vec<Observation>,
-    steps_in_episode: Vec<u32>,
     policy: Option<Policy>,
     version: u32,
     rng: Pcg64,
@@ -112,7 +111,6 @@ impl ActorWorker {
         let obs = envs.reset(actor_seed(cfg.seed, cfg.actor))?;
         let a = envs.envs().first().map_or(0, |e| e.action_dim());
         Ok(ActorWorker {
-            steps_in_episode: vec![0; cfg.n_envs],
             rng: Pcg64::seed_from_u64(actor_seed(cfg.seed, cfg.actor) ^ 0x0e4e_0153),
             envs,
             obs,
@@ -156,7 +154,7 @@ impl ActorWorker {
 
     /// Whether every environment is at the start of an episode.
     pub fn at_episode_boundary(&self) -> bool {
-        self.steps_in_episode.iter().all(|&s| s == 0)
+        self.envs.at_episode_boundary()
     }
 
     /// The resumable state (meaningful at an episode boundary).
@@ -173,7 +171,6 @@ impl ActorWorker {
         self.obs = self
             .envs
             .reset_to(actor_seed(self.cfg.seed, self.cfg.actor), &state.episodes)?;
-        self.steps_in_episode.fill(0);
         self.rng = state.rng.clone();
         self.stats = state.stats.clone();
         Ok(())
@@ -183,7 +180,7 @@ impl ActorWorker {
         let eps = f64::from(self.cfg.random_eps);
         let demo_share = f64::from(self.cfg.demo_share);
         for (i, o) in self.obs.iter().enumerate() {
-            if demo_share > 0.0 && self.steps_in_episode[i] == 0 {
+            if demo_share > 0.0 && self.envs.steps()[i] == 0 {
                 self.demo[i] = (self.rng.random::<f64>() < demo_share)
                     .then(|| Scripted::new(self.cfg.env.task.kind));
             }
@@ -237,33 +234,39 @@ impl ActorWorker {
         let (actor, version) = (self.cfg.actor, self.version);
         let obs = &self.obs;
         let actions = &self.actions;
-        let steps = &self.steps_in_episode;
-        let results = self.envs.step_each(actions, |i, episode, outcome, env| {
-            out.push(record(
-                &obs[i],
-                &actions[i],
-                outcome,
-                env.annotation(),
-                Origin {
-                    actor,
-                    env: i as u32,
-                    episode,
-                    step: steps[i],
-                    policy_version: version,
-                },
-            ));
-        })?;
+        let results = self
+            .envs
+            .step_each(actions, |i, episode, step, outcome, env| {
+                out.push(record(
+                    &obs[i],
+                    &actions[i],
+                    outcome,
+                    env.annotation(),
+                    Origin {
+                        actor,
+                        env: i as u32,
+                        episode,
+                        step: step as u32,
+                        policy_version: version,
+                    },
+                ));
+            })?;
         for (i, r) in results.into_iter().enumerate() {
             let outcome = match r.outcome {
                 Ok(outcome) => outcome,
-                Err(why) => {
+                Err(NoStep::Diverged(why)) => {
                     self.stats.diverged += 1;
                     tracing::warn!(
                         actor,
                         diverged = self.stats.diverged,
-                        "episode abandoned: {why}"
+                        "episode abandoned, the env sits out its remaining steps: {why}"
                     );
-                    self.steps_in_episode[i] = 0;
+                    if let Some(first) = r.reset_obs {
+                        self.obs[i] = first;
+                    }
+                    continue;
+                }
+                Err(NoStep::SittingOut) => {
                     if let Some(first) = r.reset_obs {
                         self.obs[i] = first;
                     }
@@ -276,13 +279,9 @@ impl ActorWorker {
                     self.stats.episodes += 1;
                     self.stats.demos += u64::from(self.demo[i].is_some());
                     self.stats.successes += u64::from(outcome.is_success);
-                    self.steps_in_episode[i] = 0;
                     self.obs[i] = first;
                 }
-                None => {
-                    self.steps_in_episode[i] += 1;
-                    self.obs[i] = outcome.obs;
-                }
+                None => self.obs[i] = outcome.obs,
             }
         }
         Ok(())

@@ -376,7 +376,7 @@ fn vectorised_envs_reset_themselves_reproducibly() {
 #[test]
 fn a_diverged_simulation_abandons_the_episode_and_rebuilds_the_env() {
     use piper_actor::env::fetch::EnvError;
-    use piper_actor::env::vec_env::{VecEnv, episode_seed};
+    use piper_actor::env::vec_env::{NoStep, VecEnv, episode_seed};
     let config = EnvConfig {
         task: "FetchPush-v4".parse().expect("id"),
         control: ControlMode::Cartesian,
@@ -392,22 +392,48 @@ fn a_diverged_simulation_abandons_the_episode_and_rebuilds_the_env() {
     assert!(matches!(err, EnvError::Diverged(_)), "{err}");
     assert!(lone.step(&[0.0; 4]).is_err(), "unusable until reset");
     // In a vector env: that env's episode is abandoned, the env rebuilt (its
-    // gains back to the defaults) and reset to its next episode; the others step on.
+    // gains back to the defaults), and it sits out the episode's remaining
+    // steps while the others step on; then all start their next episodes
+    // together, at an episode boundary (where a run can checkpoint).
     let mut v = VecEnv::new(&config, 2).expect("vec env");
     v.reset(5).expect("reset");
-    v.env_mut(0).expect("env 0").set_cartesian_gains(wild);
     let actions = vec![vec![1.0, 0.0, 0.0, 0.0]; 2];
+    for _ in 0..3 {
+        v.step(&actions).expect("step");
+    }
+    v.env_mut(0).expect("env 0").set_cartesian_gains(wild);
     let steps = v.step(&actions).expect("step");
-    let why = steps[0].outcome.as_ref().expect_err("diverged");
-    assert!(why.contains("env 0, episode 0"), "{why}");
+    match &steps[0].outcome {
+        Err(NoStep::Diverged(why)) => assert!(why.contains("env 0, episode 0"), "{why}"),
+        other => panic!("expected a divergence, got {other:?}"),
+    }
+    assert!(steps[0].reset_obs.is_none());
     assert!(steps[1].outcome.is_ok());
-    assert_eq!(v.episodes(), &[1, 0]);
-    let mut fresh = FetchEnv::new(&config).expect("env");
-    let next = fresh
-        .reset(episode_seed(5, 0, 1), &ResetOverrides::default())
-        .expect("reset");
-    assert_eq!(steps[0].reset_obs.as_ref(), Some(&next));
-    assert_eq!(v.envs()[0].cartesian_gains(), fresh.cartesian_gains());
+    assert_eq!(
+        v.envs()[0].cartesian_gains(),
+        FetchEnv::new(&config).expect("env").cartesian_gains()
+    );
+    assert!(!v.at_episode_boundary());
+    for t in 4..50 {
+        let steps = v.step(&actions).expect("step");
+        assert_eq!(
+            steps[0].outcome.as_ref().err(),
+            Some(&NoStep::SittingOut),
+            "step {t}"
+        );
+        let ok = steps[1].outcome.as_ref().expect("env 1 steps on");
+        assert_eq!(ok.truncated, t == 49);
+        assert_eq!(steps[0].reset_obs.is_some(), t == 49, "step {t}");
+        if t == 49 {
+            let mut fresh = FetchEnv::new(&config).expect("env");
+            let next = fresh
+                .reset(episode_seed(5, 0, 1), &ResetOverrides::default())
+                .expect("reset");
+            assert_eq!(steps[0].reset_obs.as_ref(), Some(&next));
+        }
+    }
+    assert_eq!(v.episodes(), &[1, 1]);
+    assert!(v.at_episode_boundary());
     let again = v.step(&actions).expect("step");
     assert!(again.iter().all(|s| s.outcome.is_ok()));
 }

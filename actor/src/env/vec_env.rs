@@ -4,6 +4,11 @@
 //! Episode k of environment i is reset with seed `episode_seed(base, i, k)`,
 //! so the same base seed and actions give the same trajectories bit for bit,
 //! whatever the number of environments stepped alongside.
+//!
+//! The environments stay in phase: every episode lasts the task's
+//! `max_episode_steps`, and one whose simulation diverged sits out the rest
+//! of its episode's steps before it starts the next, so that all are at an
+//! episode's first step together (where an actor can be checkpointed).
 
 use super::fetch::{EnvConfig, EnvError, FetchEnv, Observation, ResetOverrides, StepOutcome};
 
@@ -17,15 +22,25 @@ pub fn episode_seed(base: u64, index: usize, episode: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// Why an environment of a [`VecEnv`] made no step.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NoStep {
+    /// The simulation diverged: the episode is abandoned (nothing of this
+    /// step exists) and the environment rebuilt; it sits out the rest of
+    /// the episode's steps. The text names the env, episode, seed and state.
+    Diverged(String),
+    /// The environment is sitting out the rest of an abandoned episode.
+    SittingOut,
+}
+
 /// The result of stepping one environment of a [`VecEnv`].
 #[derive(Clone, Debug)]
 pub struct VecStep {
     /// The step itself (its `obs` is the episode's last one when truncated),
-    /// or why there is none: the simulation diverged, the episode was
-    /// abandoned and the environment rebuilt and reset to its next episode.
-    pub outcome: Result<StepOutcome, String>,
-    /// When the episode ended (or was abandoned): the first observation of
-    /// the next one.
+    /// or why there is none.
+    pub outcome: Result<StepOutcome, NoStep>,
+    /// When an episode's last step was taken (or sat out): the first
+    /// observation of the next one.
     pub reset_obs: Option<Observation>,
 }
 
@@ -34,6 +49,10 @@ pub struct VecEnv {
     envs: Vec<FetchEnv>,
     base_seed: u64,
     episodes: Vec<u64>,
+    /// Per environment: steps still to sit out of an abandoned episode.
+    sitting_out: Vec<usize>,
+    /// Per environment: steps taken (or sat out) in the current episode.
+    steps: Vec<usize>,
 }
 
 impl VecEnv {
@@ -46,6 +65,8 @@ impl VecEnv {
             envs,
             base_seed: 0,
             episodes: vec![0; n],
+            sitting_out: vec![0; n],
+            steps: vec![0; n],
         })
     }
 
@@ -73,6 +94,8 @@ impl VecEnv {
     pub fn reset(&mut self, base_seed: u64) -> Result<Vec<Observation>, EnvError> {
         self.base_seed = base_seed;
         self.episodes.fill(0);
+        self.sitting_out.fill(0);
+        self.steps.fill(0);
         (0..self.envs.len())
             .map(|i| self.envs[i].reset(episode_seed(base_seed, i, 0), &ResetOverrides::default()))
             .collect()
@@ -99,6 +122,8 @@ impl VecEnv {
         }
         self.base_seed = base_seed;
         self.episodes.copy_from_slice(episodes);
+        self.sitting_out.fill(0);
+        self.steps.fill(0);
         (0..self.envs.len())
             .map(|i| {
                 let seed = episode_seed(base_seed, i, episodes[i]);
@@ -107,19 +132,30 @@ impl VecEnv {
             .collect()
     }
 
+    /// Per environment: the index of its next step in the current episode.
+    pub fn steps(&self) -> &[usize] {
+        &self.steps
+    }
+
+    /// Whether every environment is at the first step of an episode.
+    pub fn at_episode_boundary(&self) -> bool {
+        self.steps.iter().all(|&s| s == 0)
+    }
+
     /// Steps environment i with `actions[i]`; an environment whose episode
     /// ends is reset to its next episode.
     pub fn step(&mut self, actions: &[Vec<f64>]) -> Result<Vec<VecStep>, EnvError> {
-        self.step_each(actions, |_, _, _, _| {})
+        self.step_each(actions, |_, _, _, _, _| {})
     }
 
-    /// As [`VecEnv::step`], calling `seen(i, episode, outcome, env)` after
-    /// each step and before any reset (while the env still holds the step's
-    /// annotation); `episode` is the counter of the episode the step belongs to.
+    /// As [`VecEnv::step`], calling `seen(i, episode, step, outcome, env)`
+    /// after each step taken and before any reset (while the env still holds
+    /// the step's annotation); `episode` is the counter of the episode the
+    /// step belongs to and `step` its index in it.
     pub fn step_each(
         &mut self,
         actions: &[Vec<f64>],
-        mut seen: impl FnMut(usize, u64, &StepOutcome, &FetchEnv),
+        mut seen: impl FnMut(usize, u64, usize, &StepOutcome, &FetchEnv),
     ) -> Result<Vec<VecStep>, EnvError> {
         if actions.len() != self.envs.len() {
             return Err(EnvError::Input(format!(
@@ -129,48 +165,72 @@ impl VecEnv {
             )));
         }
         let mut out = Vec::with_capacity(actions.len());
-        for (i, (env, action)) in self.envs.iter_mut().zip(actions).enumerate() {
+        for (i, action) in actions.iter().enumerate() {
+            if self.sitting_out[i] > 0 {
+                self.sitting_out[i] -= 1;
+                out.push(VecStep {
+                    outcome: Err(NoStep::SittingOut),
+                    reset_obs: self.count_step(i, self.sitting_out[i] == 0)?,
+                });
+                continue;
+            }
+            let env = &mut self.envs[i];
             let outcome = match env.step(action) {
                 Ok(o) => o,
                 Err(EnvError::Diverged(why)) => {
                     // As MuJoCo does on a blow-up: warn and start over. The
                     // episode is abandoned (it never ends, so a replay that
                     // keeps whole episodes drops it); the env is rebuilt,
-                    // since the physics engine's state may hold NaNs.
+                    // since the physics engine's state may hold NaNs, and
+                    // sits out the episode's remaining steps.
                     let a = env.annotation();
                     let why = format!(
-                        "env {i}, episode {} (seed {}): {why}; the step started at q = {:?}, qd = {:?} with action {:?}",
+                        "env {i}, episode {} (seed {}), step {}: {why}; the step started at q = {:?}, qd = {:?} with action {:?}",
                         self.episodes[i],
                         episode_seed(self.base_seed, i, self.episodes[i]),
+                        self.steps[i],
                         a.q.as_slice(),
                         a.qd.as_slice(),
                         action
                     );
                     env.rebuild()?;
-                    self.episodes[i] += 1;
-                    let seed = episode_seed(self.base_seed, i, self.episodes[i]);
+                    let left = env
+                        .params()
+                        .max_episode_steps
+                        .saturating_sub(self.steps[i] + 1);
+                    self.sitting_out[i] = left;
                     out.push(VecStep {
-                        outcome: Err(why),
-                        reset_obs: Some(env.reset(seed, &ResetOverrides::default())?),
+                        outcome: Err(NoStep::Diverged(why)),
+                        reset_obs: self.count_step(i, left == 0)?,
                     });
                     continue;
                 }
                 Err(e) => return Err(e),
             };
-            seen(i, self.episodes[i], &outcome, env);
-            let reset_obs = if outcome.truncated || outcome.terminated {
-                self.episodes[i] += 1;
-                let seed = episode_seed(self.base_seed, i, self.episodes[i]);
-                Some(env.reset(seed, &ResetOverrides::default())?)
-            } else {
-                None
-            };
+            seen(i, self.episodes[i], self.steps[i], &outcome, env);
+            let ended = outcome.truncated || outcome.terminated;
             out.push(VecStep {
                 outcome: Ok(outcome),
-                reset_obs,
+                reset_obs: self.count_step(i, ended)?,
             });
         }
         Ok(out)
+    }
+
+    /// Counts a step (taken or sat out) of environment i; when it was the
+    /// episode's last, resets the env to its next episode and returns the
+    /// first observation.
+    fn count_step(&mut self, i: usize, last: bool) -> Result<Option<Observation>, EnvError> {
+        if !last {
+            self.steps[i] += 1;
+            return Ok(None);
+        }
+        self.steps[i] = 0;
+        self.episodes[i] += 1;
+        let seed = episode_seed(self.base_seed, i, self.episodes[i]);
+        self.envs[i]
+            .reset(seed, &ResetOverrides::default())
+            .map(Some)
     }
 }
 
