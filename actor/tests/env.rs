@@ -558,15 +558,15 @@ fn a_held_object_is_in_the_contact_torques_not_in_m() {
     assert!(rms(comb) > 2.0 * rms(plain), "M_comb: {}", rms(comb));
 }
 
-/// Known bug, kept as a reproduction (`cargo test --release --workspace
-/// --test env -- --ignored`): a policy driving the gripper to the edge of
-/// the arm's reach (x 1.66 m, z 0.9 m) makes the weld-like controller
-/// chatter from step 14 and the simulation diverge at step 29 (NaN torque).
-/// MuJoCo's weld holds a stretched arm still. Training and evaluation
-/// survive it (`EnvError::Diverged`: the episode is abandoned, counted, and
-/// a failure in evaluation), but the physics there is wrong.
+/// A policy driving the gripper to the edge of the arm's reach (x 1.66 m,
+/// z 0.9 m; an episode recorded from a Push training run) once made the
+/// weld-like controller chatter from step 14 — the elbow swinging through
+/// straight at 30–60 rad/s — and the simulation diverge at step 29 (NaN
+/// torque): Λ, m_fb and N were frozen at s_t while the arm moved a radian
+/// within the step. The substeps now re-evaluate them once the arm has
+/// moved more than `RELINEARISE_AFTER` from q_t; the stretched arm stays
+/// near straight with its joints below 10 rad/s.
 #[test]
-#[ignore = "known: the Cartesian controller diverges at the workspace boundary"]
 fn an_episode_at_the_edge_of_the_workspace_stays_finite() {
     #[derive(serde::Deserialize)]
     struct Fixture {
@@ -582,9 +582,14 @@ fn an_episode_at_the_edge_of_the_workspace_stays_finite() {
     let f: Fixture = serde_json::from_str(&text).expect("fixture json");
     let mut e = cartesian(&f.task);
     e.reset(f.seed, &ResetOverrides::default()).expect("reset");
+    let mut fastest = 0.0f64;
     for (t, a) in f.actions.iter().enumerate() {
         if let Err(err) = e.step(a) {
             panic!("step {t}: {err}");
         }
+        let (_, qd) = e.state();
+        fastest = qd[..7].iter().fold(fastest, |m, v| m.max(v.abs()));
     }
+    println!("fastest arm joint over the episode: {fastest:.2} rad/s");
+    assert!(fastest < 10.0, "an arm joint reached {fastest} rad/s");
 }

@@ -295,12 +295,13 @@ fn combine(lin: (f64, f64), ang: (f64, f64), e0: &Vec6, v0: &Vec6) -> Vec6 {
 #[derive(Clone, Debug)]
 pub struct StepPlan {
     jt_lambda: SMatrix<f64, N, 6>,
-    lambda: SMatrix<f64, 6, 6>,
-    /// Isotropic mass of the linear feedback (kg): the smallest eigenvalue
-    /// of Λ's translational block.
-    fb_mass: f64,
+    /// Λ, m_fb and Nᵀ M, at s_t or at the substep they were last
+    /// re-evaluated at (`inertia_q`).
+    inertia: TaskInertia,
+    inertia_q: VecN,
+    /// ε of the singularity damping (to re-evaluate Λ at a substep).
+    epsilon: f64,
     jdot_qd: Vec6,
-    null_mass: MatN,
     e0: Vec6,
     v0: Vec6,
     /// The step's target position x_t + 0.05 a and the held orientation.
@@ -325,16 +326,73 @@ pub struct StepPlan {
     affine: Affine,
 }
 
+/// How far (rad, any arm joint) the arm may move within a control step
+/// from where Λ, m_fb and N were evaluated (q_t) before a substep
+/// re-evaluates them at its own configuration. Ordinary steps move less,
+/// so they keep the plan at s_t; an arm swinging fast near a singularity
+/// (where Λ changes by orders of magnitude within a step) would otherwise
+/// be driven with a stale Λ whose loop gain reaches 1/(2ε).
+pub const RELINEARISE_AFTER: f64 = 0.05;
+
+/// The operational-space quantities of one configuration.
+#[derive(Clone, Debug)]
+struct TaskInertia {
+    /// Λ = (J M⁻¹ Jᵀ)⁻¹, damped near singularities.
+    lambda: SMatrix<f64, 6, 6>,
+    /// Isotropic mass of the linear feedback (kg): the smallest eigenvalue
+    /// of Λ's translational block.
+    fb_mass: f64,
+    /// Nᵀ M, N = I − Jᵀ (M⁻¹ Jᵀ Λ)ᵀ.
+    null_mass: MatN,
+}
+
+impl TaskInertia {
+    /// Λ is the damped inverse `V diag(λᵢ/(λᵢ² + δ²)) Vᵀ` of
+    /// `J M⁻¹ Jᵀ = V diag(λ) Vᵀ` with `δ = ε·max λ`: exact away from
+    /// singularities, bounded near them (a stretched arm).
+    fn new(mass: &MatN, jac: &SMatrix<f64, 6, N>, epsilon: f64) -> TaskInertia {
+        let minv = mass
+            .cholesky()
+            .map(|c| c.inverse())
+            .unwrap_or_else(|| mass.try_inverse().unwrap_or_else(MatN::identity));
+        // Rotations weighted by a length ℓ so linear and angular directions
+        // have comparable eigenvalues: Λ = S (S J M⁻¹ Jᵀ S)⁻¹_δ S.
+        let w = Vec6::from_column_slice(&[1.0, 1.0, 1.0, ROT_LENGTH, ROT_LENGTH, ROT_LENGTH]);
+        let scale = SMatrix::<f64, 6, 6>::from_diagonal(&w);
+        let jmj = scale * jac * minv * jac.transpose() * scale;
+        let eig = jmj.symmetric_eigen();
+        let delta = epsilon * eig.eigenvalues.max().max(0.0);
+        let inv = eig.eigenvalues.map(|l| {
+            let d = l * l + delta * delta;
+            if d > 0.0 { l / d } else { 0.0 }
+        });
+        let lambda_w = eig.eigenvectors
+            * SMatrix::<f64, 6, 6>::from_diagonal(&inv)
+            * eig.eigenvectors.transpose();
+        let lambda = scale * lambda_w * scale;
+        let jbar = minv * jac.transpose() * lambda;
+        let null = MatN::identity() - jac.transpose() * jbar.transpose();
+        TaskInertia {
+            fb_mass: lambda
+                .fixed_view::<3, 3>(0, 0)
+                .into_owned()
+                .symmetric_eigenvalues()
+                .min()
+                .max(0.0),
+            lambda,
+            null_mass: null.transpose() * mass,
+        }
+    }
+}
+
 impl Cartesian {
     /// Plans the control step from s_t with the (clipped) action, over
     /// `substeps` physics steps of `h` seconds.
     pub fn plan(&self, s: &RobotState, action: &[f64; 4], substeps: usize, h: f64) -> StepPlan {
         let g = &self.gains;
-        let (lambda, minv) = self.op_inertia(s);
+        let inertia = TaskInertia::new(&s.mass, &s.jac, g.epsilon);
+        let lambda = inertia.lambda;
         let jt_lambda = s.jac.transpose() * lambda;
-        let jbar = minv * s.jac.transpose() * lambda;
-        let null = MatN::identity() - s.jac.transpose() * jbar.transpose();
-        let null_mass = null.transpose() * s.mass;
         // e₀: where the grip is relative to the target (linear: −0.05 a;
         // angular: minus the rotation vector taking it to the held orientation).
         let rot_err = (self.target_quat * s.grip_quat.inverse()).scaled_axis();
@@ -354,15 +412,10 @@ impl Cartesian {
         }
         let mut plan = StepPlan {
             jt_lambda,
-            fb_mass: lambda
-                .fixed_view::<3, 3>(0, 0)
-                .into_owned()
-                .symmetric_eigenvalues()
-                .min()
-                .max(0.0),
-            lambda,
+            inertia,
+            inertia_q: s.q,
+            epsilon: g.epsilon,
             jdot_qd: s.jdot_qd,
-            null_mass,
             e0,
             v0,
             target: s.grip_pos + Vector3::new(action[0], action[1], action[2]) * ACTION_SCALE,
@@ -393,38 +446,19 @@ impl Cartesian {
         plan.affine = plan.feed_forward_affine(g.finger_force);
         plan
     }
-
-    /// Λ and M⁻¹. Λ is the damped inverse `V diag(λᵢ/(λᵢ² + δ²)) Vᵀ` of
-    /// `J M⁻¹ Jᵀ = V diag(λ) Vᵀ` with `δ = ε·max λ`: exact away from
-    /// singularities, bounded near them (a stretched arm).
-    fn op_inertia(&self, s: &RobotState) -> (SMatrix<f64, 6, 6>, MatN) {
-        let minv = s
-            .mass
-            .cholesky()
-            .map(|c| c.inverse())
-            .unwrap_or_else(|| s.mass.try_inverse().unwrap_or_else(MatN::identity));
-        // Rotations weighted by a length ℓ so linear and angular directions
-        // have comparable eigenvalues: Λ = S (S J M⁻¹ Jᵀ S)⁻¹_δ S.
-        let w = Vec6::from_column_slice(&[1.0, 1.0, 1.0, ROT_LENGTH, ROT_LENGTH, ROT_LENGTH]);
-        let scale = SMatrix::<f64, 6, 6>::from_diagonal(&w);
-        let jmj = scale * s.jac * minv * s.jac.transpose() * scale;
-        let eig = jmj.symmetric_eigen();
-        let delta = self.gains.epsilon * eig.eigenvalues.max().max(0.0);
-        let inv = eig.eigenvalues.map(|l| {
-            let d = l * l + delta * delta;
-            if d > 0.0 { l / d } else { 0.0 }
-        });
-        let lambda_w = eig.eigenvectors
-            * SMatrix::<f64, 6, 6>::from_diagonal(&inv)
-            * eig.eigenvectors.transpose();
-        (scale * lambda_w * scale, minv)
-    }
 }
 
 impl StepPlan {
     /// The torque to hold over substep `k` (0-based) given the scene's joint
-    /// positions and velocities at its start and the grip pose they give.
-    pub fn torque(&self, k: usize, q: &VecN, qd: &VecN, grip: &GripPose) -> VecN {
+    /// positions and velocities at its start, the grip pose they give and
+    /// the mass matrix there (used once the arm has moved more than
+    /// [`RELINEARISE_AFTER`] from where Λ was last evaluated).
+    pub fn torque(&mut self, k: usize, q: &VecN, qd: &VecN, grip: &GripPose, mass: &MatN) -> VecN {
+        if (q - self.inertia_q).fixed_rows::<ARM>(0).amax() > RELINEARISE_AFTER {
+            self.inertia = TaskInertia::new(mass, &grip.jac, self.epsilon);
+            self.inertia_q = *q;
+        }
+        let inertia = &self.inertia;
         let i = k.min(self.ref_lin.n - 1);
         let (l, a) = (&self.ref_lin, &self.ref_ang);
         let ref_err = combine(l.err[i], a.err[i], &self.e0, &self.v0);
@@ -439,12 +473,12 @@ impl StepPlan {
         let fb = (ref_vel - grip.vel) * (2.0 * w) + (ref_err - err) * (w * w);
         let mut fb_ang = fb;
         fb_ang.fixed_rows_mut::<3>(0).fill(0.0);
-        let mut force = self.lambda * (ref_acc - self.jdot_qd + fb_ang);
+        let mut force = inertia.lambda * (ref_acc - self.jdot_qd + fb_ang);
         for r in 0..3 {
-            force[r] += self.fb_mass * fb[r];
+            force[r] += inertia.fb_mass * fb[r];
         }
         let mut tau = grip.jac.transpose() * force
-            + self.null_torque(q, qd)
+            + self.null_torque(&inertia.null_mass, q, qd)
             + self.base
             + self.damping.component_mul(&(qd - self.qd0));
         if self.blocked_gripper {
@@ -460,12 +494,12 @@ impl StepPlan {
     }
 
     /// Nᵀ M q̈_null at (q, q̇).
-    fn null_torque(&self, q: &VecN, qd: &VecN) -> VecN {
+    fn null_torque(&self, null_mass: &MatN, q: &VecN, qd: &VecN) -> VecN {
         let mut qdd = VecN::zeros();
         for k in 0..ARM {
             qdd[k] = -self.kn * (q[k] - self.q_rest[k]) - self.dn * qd[k];
         }
-        self.null_mass * qdd
+        null_mass * qdd
     }
 
     fn feed_forward_affine(&self, finger_force: f64) -> Affine {
@@ -477,7 +511,7 @@ impl StepPlan {
         e0_free.fixed_rows_mut::<3>(0).fill(0.0);
         let acc0 = combine(lin, ang, &e0_free, &self.v0);
         let mut c = self.jt_lambda * (acc0 - self.jdot_qd)
-            + self.null_torque(&self.q0, &self.qd0)
+            + self.null_torque(&self.inertia.null_mass, &self.q0, &self.qd0)
             + self.base;
         let mut a = MatN::zeros();
         for k in 0..3 {
@@ -561,7 +595,7 @@ mod tests {
                 damping: VecN::zeros(),
             };
             for action in [[0.0; 4], [1.0, -0.5, 0.25, 0.7], [-1.0, 1.0, -1.0, -1.0]] {
-                let plan = ctl.plan(&s, &action, 20, 0.002);
+                let mut plan = ctl.plan(&s, &action, 20, 0.002);
                 let mut mean = VecN::zeros();
                 for k in 0..20 {
                     let (l, a) = (&plan.ref_lin, &plan.ref_ang);
@@ -574,7 +608,7 @@ mod tests {
                         vel: v,
                         jac: s.jac,
                     };
-                    mean += plan.torque(k, &s.q, &s.qd, &grip) / 20.0;
+                    mean += plan.torque(k, &s.q, &s.qd, &grip, &s.mass) / 20.0;
                 }
                 let affine = plan.affine().apply(&action);
                 let err = (mean - affine).amax();

@@ -463,7 +463,7 @@ impl FetchEnv {
         let state = self.robot_state()?;
         let n = self.params.n_substeps;
         let h = self.scene.dt();
-        let plan = match self.control {
+        let mut plan = match self.control {
             ControlMode::Cartesian => Some(self.cartesian.plan(
                 &state,
                 &[clipped[0], clipped[1], clipped[2], clipped[3]],
@@ -516,7 +516,7 @@ impl FetchEnv {
                 piper_oracle::rnea::bias(model, sub_data, qvel)?;
             }
             let d_k = if k == 0 { &*data } else { &*sub_data };
-            let tau = match &plan {
+            let tau = match &mut plan {
                 Some(p) => {
                     let grip = grip_pose(
                         model,
@@ -525,7 +525,8 @@ impl FetchEnv {
                         (jacp, jacr),
                         &qd_k,
                     )?;
-                    p.torque(k, &q_k, &qd_k, &grip)
+                    let m_k = d_k.mass_matrix.fixed_view::<N, N>(0, 0).into_owned();
+                    p.torque(k, &q_k, &qd_k, &grip, &m_k)
                 }
                 None => held,
             };
