@@ -564,15 +564,24 @@ fn a_held_object_is_in_the_contact_torques_not_in_m() {
 /// straight at 30–60 rad/s — and the simulation diverge at step 29 (NaN
 /// torque): Λ, m_fb and N were frozen at s_t while the arm moved a radian
 /// within the step. The substeps now re-evaluate them once the arm has
-/// moved more than `RELINEARISE_AFTER` from q_t; the stretched arm stays
-/// near straight with its joints below 10 rad/s.
+/// moved more than `RELINEARISE_AFTER` from where they were evaluated.
+/// MuJoCo on the same actions (`bench/edge_reference.py`, stored in the
+/// fixture): its fastest arm joint reaches 5.5 rad/s; ours must stay below
+/// twice that. Printed, not asserted: MuJoCo's soft weld trades the
+/// gripper's orientation for reach and gets 11 cm further out.
 #[test]
 fn an_episode_at_the_edge_of_the_workspace_stays_finite() {
+    #[derive(serde::Deserialize)]
+    struct Mujoco {
+        grip: Vec<[f64; 3]>,
+        max_arm_qd: Vec<f64>,
+    }
     #[derive(serde::Deserialize)]
     struct Fixture {
         task: String,
         seed: u64,
         actions: Vec<[f64; 4]>,
+        mujoco: Mujoco,
     }
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -582,14 +591,29 @@ fn an_episode_at_the_edge_of_the_workspace_stays_finite() {
     let f: Fixture = serde_json::from_str(&text).expect("fixture json");
     let mut e = cartesian(&f.task);
     e.reset(f.seed, &ResetOverrides::default()).expect("reset");
-    let mut fastest = 0.0f64;
+    let (mut ours, mut theirs, mut reach) = (0.0f64, 0.0f64, (0.0f64, 0.0f64));
     for (t, a) in f.actions.iter().enumerate() {
-        if let Err(err) = e.step(a) {
-            panic!("step {t}: {err}");
-        }
+        let o = match e.step(a) {
+            Ok(o) => o,
+            Err(err) => panic!("step {t}: {err}"),
+        };
         let (_, qd) = e.state();
-        fastest = qd[..7].iter().fold(fastest, |m, v| m.max(v.abs()));
+        let fastest = qd[..7].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let (grip, mj) = (&o.obs.observation[..3], &f.mujoco.grip[t]);
+        println!(
+            "step {t:2}: grip x ours {:.3} MuJoCo {:.3} m; fastest arm joint ours {fastest:5.2} MuJoCo {:5.2} rad/s",
+            grip[0], mj[0], f.mujoco.max_arm_qd[t]
+        );
+        ours = ours.max(fastest);
+        theirs = theirs.max(f.mujoco.max_arm_qd[t]);
+        reach = (reach.0.max(grip[0]), reach.1.max(mj[0]));
     }
-    println!("fastest arm joint over the episode: {fastest:.2} rad/s");
-    assert!(fastest < 10.0, "an arm joint reached {fastest} rad/s");
+    println!(
+        "fastest arm joint: ours {ours:.2}, MuJoCo {theirs:.2} rad/s; furthest grip x: ours {:.3}, MuJoCo {:.3} m",
+        reach.0, reach.1
+    );
+    assert!(
+        ours < 2.0 * theirs,
+        "an arm joint reached {ours} rad/s (MuJoCo {theirs})"
+    );
 }
