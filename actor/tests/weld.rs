@@ -354,3 +354,91 @@ fn random_actions_move_the_object_as_often_and_as_far_as_on_mujoco() {
         sum / sum_mj
     );
 }
+
+/// The null space: under random actions the arm's joints move about as fast
+/// as on MuJoCo (`tests/fixtures/random_joint_speeds_mujoco.json`, written
+/// by `python3 bench/joint_speed_reference.py`: 100 episodes of 50 uniform
+/// random actions per task; the action sequences differ, the distributions
+/// are compared). Before the null space kept the joints' damping
+/// (2026-12-23) FetchReach's 99th percentile of the fastest arm joint was
+/// 8.1 rad/s against MuJoCo's 4.0; it is 5.6 now.
+#[test]
+fn random_actions_move_the_joints_as_fast_as_on_mujoco() {
+    #[derive(Deserialize)]
+    struct Reference {
+        percentiles: Vec<f64>,
+        tasks: Vec<TaskSpeeds>,
+    }
+    #[derive(Deserialize)]
+    struct TaskSpeeds {
+        task: String,
+        episodes: u64,
+        max_arm_qd: Vec<f64>,
+        max_arm_qdd: Vec<f64>,
+    }
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/random_joint_speeds_mujoco.json"
+    );
+    let text = std::fs::read_to_string(path).expect("the fixture");
+    let r: Reference = serde_json::from_str(&text).expect("fixture json");
+    for t in &r.tasks {
+        let mut env = FetchEnv::new(&EnvConfig {
+            task: t.task.parse().expect("task"),
+            control: ControlMode::Cartesian,
+            preset: Preset::Gymnasium,
+        })
+        .expect("env");
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = move || {
+            x ^= x >> 12;
+            x ^= x << 25;
+            x ^= x >> 27;
+            (x.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut qd_max, mut qdd_max) = (Vec::new(), Vec::new());
+        for ep in 0..t.episodes {
+            env.reset(ep, &ResetOverrides::default()).expect("reset");
+            let mut prev = env.state().1[..7].to_vec();
+            for _ in 0..50 {
+                let a: Vec<f64> = (0..4).map(|_| uniform()).collect();
+                env.step(&a).expect("step");
+                let qd = env.state().1[..7].to_vec();
+                qd_max.push(qd.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+                qdd_max.push(
+                    qd.iter()
+                        .zip(&prev)
+                        .fold(0.0f64, |m, (v, p)| m.max(((v - p) / 0.04).abs())),
+                );
+                prev = qd;
+            }
+        }
+        let pct = |v: &mut Vec<f64>| -> Vec<f64> {
+            v.sort_by(f64::total_cmp);
+            r.percentiles
+                .iter()
+                .map(|p| v[((v.len() - 1) as f64 * p / 100.0).round() as usize])
+                .collect()
+        };
+        let (ours_qd, ours_qdd) = (pct(&mut qd_max), pct(&mut qdd_max));
+        println!(
+            "{}: percentiles {:?} of the fastest arm joint (rad/s) ours {:.2?}, MuJoCo {:.2?}; of its acceleration (rad/s²) ours {:.0?}, MuJoCo {:.0?}",
+            t.task, r.percentiles, ours_qd, t.max_arm_qd, ours_qdd, t.max_arm_qdd
+        );
+        // Median and 99th percentile within 1.6× of MuJoCo's (2026-12-23,
+        // FetchReach: speed 1.17× and 1.40×, acceleration 1.21× and 1.51×;
+        // before the null space kept its damping the speed was 2.0× at p99).
+        for (k, name) in [(0, "median"), (2, "99th percentile")] {
+            for (ours, theirs, what) in [
+                (ours_qd[k], t.max_arm_qd[k], "speed"),
+                (ours_qdd[k], t.max_arm_qdd[k], "acceleration"),
+            ] {
+                assert!(
+                    ours < 1.6 * theirs && ours > theirs / 1.6,
+                    "{}: {name} of the fastest joint's {what} {ours:.2}, MuJoCo {theirs:.2}",
+                    t.task
+                );
+            }
+        }
+    }
+}

@@ -15,7 +15,7 @@
 //!   ê_k   = [x_k − (x_t + 0.05 a_xyz) ; −rot(R* R_k⁻¹)],  v_k = J(q_k) q̇_k   (measured)
 //!   F_k   = Λ (ë_k − J̇q̇ + P_ang fb_k) + m_fb P_lin fb_k,
 //!   fb_k  = 2ω_in (ė_k − v_k) + ω_in² (e_k − ê_k)
-//!   τ_k   = J(q_k)ᵀ F_k + Nᵀ M q̈_null,k + b + D (q̇_k − q̇_t) + τ_fingers
+//!   τ_k   = J(q_k)ᵀ F_k + Nᵀ (M q̈_null,k − D q̇_k) + b + D (q̇_k − q̇_t) + τ_fingers
 //!   Λ     = (J M⁻¹ Jᵀ)⁻¹ (damped),  N = I − Jᵀ (M⁻¹ Jᵀ Λ)ᵀ
 //!   q̈_null,k = −k_n (q_k − q_rest) − d_n q̇_k      (arm joints)
 //!   τ_fingers = f_g a₃ − d_g q̇_f,t               (both fingers; 0 if blocked)
@@ -34,7 +34,9 @@
 //!   the oracle's forward kinematics there ([`GripPose`]; a linearisation
 //!   J (q_k − q_t) is 4–15 % off over a 3 cm step). D is the joint damping
 //!   (rapier applies it implicitly; the term keeps it compensated as q̇
-//!   changes within the step). Measured against MuJoCo on the same episodes
+//!   changes within the step, in the task space only: `−Nᵀ D q̇_k` leaves
+//!   the null space as damped as MuJoCo's, where the weld pulls only the
+//!   gripper). Measured against MuJoCo on the same episodes
 //!   (`actor/tests/weld.rs`): free-space steps 0.62/0.67/0.665 of 0.05·a
 //!   (MuJoCo 0.61/0.66/0.65), a blocked gripper pushes with ≈ 20 kN per
 //!   unit action (MuJoCo 55 kN).
@@ -344,6 +346,8 @@ struct TaskInertia {
     fb_mass: f64,
     /// Nᵀ M, N = I − Jᵀ (M⁻¹ Jᵀ Λ)ᵀ.
     null_mass: MatN,
+    /// Nᵀ.
+    null_t: MatN,
 }
 
 impl TaskInertia {
@@ -381,6 +385,7 @@ impl TaskInertia {
                 .max(0.0),
             lambda,
             null_mass: null.transpose() * mass,
+            null_t: null.transpose(),
         }
     }
 }
@@ -478,7 +483,7 @@ impl StepPlan {
             force[r] += inertia.fb_mass * fb[r];
         }
         let mut tau = grip.jac.transpose() * force
-            + self.null_torque(&inertia.null_mass, q, qd)
+            + self.null_torque(inertia, q, qd)
             + self.base
             + self.damping.component_mul(&(qd - self.qd0));
         if self.blocked_gripper {
@@ -493,13 +498,16 @@ impl StepPlan {
         &self.affine
     }
 
-    /// Nᵀ M q̈_null at (q, q̇).
-    fn null_torque(&self, null_mass: &MatN, q: &VecN, qd: &VecN) -> VecN {
+    /// `Nᵀ (M q̈_null − D q̇)` at (q, q̇): the posture law, and the joint
+    /// damping left to act in the null space (`b` and the damping term
+    /// cancel D q̇ everywhere; MuJoCo's weld only pulls the gripper, so its
+    /// joints' damping still brakes the motions that leave the gripper put).
+    fn null_torque(&self, inertia: &TaskInertia, q: &VecN, qd: &VecN) -> VecN {
         let mut qdd = VecN::zeros();
         for k in 0..ARM {
             qdd[k] = -self.kn * (q[k] - self.q_rest[k]) - self.dn * qd[k];
         }
-        null_mass * qdd
+        inertia.null_mass * qdd - inertia.null_t * self.damping.component_mul(qd)
     }
 
     fn feed_forward_affine(&self, finger_force: f64) -> Affine {
@@ -511,7 +519,7 @@ impl StepPlan {
         e0_free.fixed_rows_mut::<3>(0).fill(0.0);
         let acc0 = combine(lin, ang, &e0_free, &self.v0);
         let mut c = self.jt_lambda * (acc0 - self.jdot_qd)
-            + self.null_torque(&self.inertia.null_mass, &self.q0, &self.qd0)
+            + self.null_torque(&self.inertia, &self.q0, &self.qd0)
             + self.base;
         let mut a = MatN::zeros();
         for k in 0..3 {
