@@ -168,9 +168,11 @@ fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
         train.len(),
         held.len()
     );
-    // The weld issue's target is the closure level (≤ 0.1); measured
-    // 2026-12-17: 2.59 → 0.43 here (0.50 after 8000 steps on 9500 steps of
-    // data): the PINN learns most of the dynamics but not yet to closure.
-    assert!(after < 0.25 * before, "{before} → {after}");
-    assert!(after < 0.6, "trained PINN leaves {after}");
+    // The penalty issue's target is the closure level (≤ 0.1). Measured
+    // 2026-12-23: 2.51 → 0.25 here (0.43 before the controller's null space
+    // kept the joints' damping); the median held-out step is at 0.14, and the
+    // 5 % of steps where random actions whip the arm hold half of the
+    // squared residual. 9500 steps of data and 10 000 PINN steps: median
+    // 0.089, RMS 0.26. The PINN learns most of the dynamics but not to closure.
+    assert!(after < 0.35, "trained PINN leaves {after}");
 }
