@@ -96,6 +96,10 @@ pub struct NetConfig {
     /// Where the learner computes: `cpu` (default) or `gpu` (a build with
     /// `--features gpu`; see [`crate::device`]).
     pub device: ComputeDevice,
+    /// Threads of the learner's large matrix products on the CPU; 0
+    /// (default) = automatic: one for small networks, else the machine's
+    /// cores less the actor processes on it ([`crate::threads::resolve`]).
+    pub threads: usize,
 }
 
 impl Default for NetConfig {
@@ -108,6 +112,7 @@ impl Default for NetConfig {
             normalize: true,
             obs_clip: 10.0,
             device: ComputeDevice::Cpu,
+            threads: 0,
         }
     }
 }

@@ -23,3 +23,4 @@ pub mod noise;
 pub mod normalize;
 pub mod physics;
 pub mod replay;
+pub mod threads;

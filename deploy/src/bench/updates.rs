@@ -6,7 +6,9 @@
 //! 100k random transitions (2 000 episodes) of the task's dimensions.
 //!
 //! burn's `flex` backend runs matrix products through the `gemm` crate
-//! (AVX-512 kernels with the `x86-v4` feature, AVX2 otherwise), one thread.
+//! (AVX-512 kernels with the `x86-v4` feature, AVX2 otherwise); those of at
+//! least 192³ multiply–adds on `--threads` threads (`learner/src/threads.rs`;
+//! the pool is per process, so compare thread counts by alternating runs).
 
 use super::load_average;
 use anyhow::{Result, anyhow, bail};
@@ -44,6 +46,9 @@ pub struct UpdatesArgs {
     /// table (e.g. `--physics-set 'pinn_every = 4'`); implies --physics.
     #[arg(long)]
     physics_set: Option<String>,
+    /// Threads of the learner's large matrix products.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
 }
 
 /// The `[physics]` table `set` (TOML; missing keys take their defaults).
@@ -56,14 +61,15 @@ fn physics_config(set: Option<&str>) -> Result<PhysicsConfig> {
 struct Row {
     config: String,
     physics: bool,
+    threads: usize,
     algo: String,
     hidden: Vec<usize>,
     batch: usize,
     input_dim: usize,
     ms_per_update: Vec<f64>,
     median_ms: f64,
-    /// Process CPU time per update (the learner is one thread): what other
-    /// jobs on a shared machine disturb least.
+    /// Process CPU time per update (all threads): with one thread, what
+    /// other jobs on a shared machine disturb least.
     cpu_ms_per_update: Vec<f64>,
     median_cpu_ms: f64,
     updates_per_s: f64,
@@ -185,9 +191,10 @@ fn sparse(a: &[[f64; 3]], d: &[[f64; 3]], out: &mut [f32]) {
 
 /// Runs `piper bench updates`.
 pub fn run(a: &UpdatesArgs) -> Result<()> {
+    let threads = piper_learner::threads::init(a.threads);
     if !a.json {
         println!(
-            "piper bench updates: ms per update (replay sample + HER + upload + update), 1 thread"
+            "piper bench updates: ms per update (replay sample + HER + upload + update), {threads} thread(s)"
         );
         println!(
             "{:<12} {:>16} {:>6} {:>10} {:>8} {:>10} {:>9} {:>10}",
@@ -261,6 +268,7 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
             let row = Row {
                 config: name.clone(),
                 physics: *phys,
+                threads,
                 algo: cfg.run.algo.to_string(),
                 hidden: cfg.net.actor_hidden.clone(),
                 batch: cfg.off_policy.batch_size,
