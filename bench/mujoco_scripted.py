@@ -205,9 +205,12 @@ def main():
                 s_p = np.array([run(pe, C(), s, *starts[s])[0] for s in range(args.episodes)])
             finally:
                 pe.close()
+            lost = [s for s in range(args.episodes) if s_mj[s] > 0 and s_p[s] == 0]
             line += (f" {s_p.mean():8.3f} {np.mean((s_mj > 0) & (s_p > 0)):6.3f} "
                      f"{np.mean((s_mj > 0) & (s_p == 0)):8.3f} {np.mean((s_mj == 0) & (s_p > 0)):10.3f}")
         print(line, flush=True)
+        if args.piper and lost:
+            print(f"  solved on MuJoCo, not in piper (seeds): {lost}")
         fails = [s for s in range(args.episodes) if s_mj[s] == 0]
         if fails:
             print(f"  MuJoCo failures (seeds): {fails}")

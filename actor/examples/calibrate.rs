@@ -40,8 +40,6 @@ fn main() {
     g.epsilon = var("EPS").unwrap_or(g.epsilon);
     g.kn = var("KN").unwrap_or(g.kn);
     g.dn = var("DN").unwrap_or(g.dn);
-    g.finger_force = var("FF").unwrap_or(g.finger_force);
-    g.finger_damping = var("FD").unwrap_or(g.finger_damping);
     env.set_cartesian_gains(g);
     println!("{g:?}");
     if std::env::var("TRACE").is_ok() {

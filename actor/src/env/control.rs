@@ -15,10 +15,12 @@
 //!   ê_k   = [x_k − (x_t + 0.05 a_xyz) ; −rot(R* R_k⁻¹)],  v_k = J(q_k) q̇_k   (measured)
 //!   F_k   = Λ (ë_k − J̇q̇ + P_ang fb_k) + m_fb P_lin fb_k,
 //!   fb_k  = 2ω_in (ė_k − v_k) + ω_in² (e_k − ê_k)
-//!   τ_k   = J(q_k)ᵀ F_k + Nᵀ (M q̈_null,k − D q̇_k) + b + D (q̇_k − q̇_t) + τ_fingers
+//!   τ_k   = J(q_k)ᵀ F_k + Nᵀ (M q̈_null,k − D_arm q̇_k) + b + D (q̇_k − q̇_t)   (arm rows)
 //!   Λ     = (J M⁻¹ Jᵀ)⁻¹ (damped),  N = I − Jᵀ (M⁻¹ Jᵀ Λ)ᵀ
 //!   q̈_null,k = −k_n (q_k − q_rest) − d_n q̇_k      (arm joints)
-//!   τ_fingers = f_g a₃ − d_g q̇_f,t               (both fingers; 0 if blocked)
+//!   τ_f,k = g u_f + b₀ + b₁ q_f,k + b₂ q̇_f,k,  u_f = clip(q_f,t + a₃, ctrlrange)
+//!                                               (each finger: the model's position actuator;
+//!                                                0 if blocked)
 //!   ```
 //!   The reference is MuJoCo's weld law integrated the way MuJoCo does
 //!   (semi-implicit Euler at the 2 ms substep): solref (tc 0.02, ζ 1) and
@@ -34,9 +36,9 @@
 //!   the oracle's forward kinematics there ([`GripPose`]; a linearisation
 //!   J (q_k − q_t) is 4–15 % off over a 3 cm step). D is the joint damping
 //!   (rapier applies it implicitly; the term keeps it compensated as q̇
-//!   changes within the step, in the task space only: `−Nᵀ D q̇_k` leaves
-//!   the null space as damped as MuJoCo's, where the weld pulls only the
-//!   gripper). Measured against MuJoCo on the same episodes
+//!   changes within the step, in the task space only: `−Nᵀ D_arm q̇_k`, the
+//!   arm joints' damping, leaves the null space as damped as MuJoCo's, where
+//!   the weld pulls only the gripper). Measured against MuJoCo on the same episodes
 //!   (`actor/tests/weld.rs`): free-space steps 0.62/0.67/0.665 of 0.05·a
 //!   (MuJoCo 0.61/0.66/0.65), a blocked gripper pushes with ≈ 20 kN per
 //!   unit action (MuJoCo 55 kN).
@@ -157,6 +159,43 @@ impl Affine {
     }
 }
 
+/// A finger's position actuator as MuJoCo applies it (the model's
+/// `<position>`: force `g u + b₀ + b₁ q + b₂ q̇`, with kp 30000 in the Fetch
+/// MJCF). Gymnasium sets its control once per step to the finger's position
+/// plus a₃ (`ctrl_set_action` for actuators with a bias), clipped to the
+/// control range; the force then follows the finger's position at every
+/// substep, so it centres the two fingers on what they hold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FingerActuator {
+    /// Gain g.
+    pub gain: f64,
+    /// Bias (b₀, b₁, b₂).
+    pub bias: [f64; 3],
+    /// Control range.
+    pub ctrlrange: [f64; 2],
+}
+
+impl FingerActuator {
+    /// The step's control `u = clip(q_t + a₃)` and du/da₃ (1 inside the
+    /// range, 0 where clipped).
+    fn control(&self, q: f64, a3: f64) -> (f64, f64) {
+        let [lo, hi] = self.ctrlrange;
+        let u = q + a3;
+        if u <= lo {
+            (lo, 0.0)
+        } else if u >= hi {
+            (hi, 0.0)
+        } else {
+            (u, 1.0)
+        }
+    }
+
+    /// The force at control u and finger state (q, q̇).
+    fn force(&self, u: f64, q: f64, qd: f64) -> f64 {
+        self.gain * u + self.bias[0] + self.bias[1] * q + self.bias[2] * qd
+    }
+}
+
 /// Gains of the Cartesian controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CartesianGains {
@@ -175,10 +214,6 @@ pub struct CartesianGains {
     pub kn: f64,
     /// Null-space damping d_n (1/s).
     pub dn: f64,
-    /// Finger force per unit command f_g (N).
-    pub finger_force: f64,
-    /// Finger damping d_g (N·s/m).
-    pub finger_damping: f64,
     /// Singularity damping ε of the operational-space inertia, relative to
     /// the largest eigenvalue of J M⁻¹ Jᵀ.
     pub epsilon: f64,
@@ -194,8 +229,6 @@ impl Default for CartesianGains {
             omega_track: 250.0,
             kn: 4.0,
             dn: 4.0,
-            finger_force: 750.0,
-            finger_damping: 0.0,
             epsilon: 0.03,
         }
     }
@@ -212,6 +245,8 @@ pub struct Cartesian {
     pub q_rest: SVector<f64, ARM>,
     /// Fingers locked (Reach, Push, Slide): no finger torque.
     pub blocked_gripper: bool,
+    /// The fingers' actuators (right, left) when they are not locked.
+    pub fingers: Option<[FingerActuator; 2]>,
     /// Joint damping D of the robot dofs (N·m·s; N·s/m for the fingers).
     pub damping: VecN,
 }
@@ -322,7 +357,9 @@ pub struct StepPlan {
     ref_lin: Reference,
     ref_ang: Reference,
     omega_track: f64,
-    blocked_gripper: bool,
+    /// The fingers' actuators and this step's controls u_f with du_f/da₃.
+    fingers: Option<[FingerActuator; 2]>,
+    finger_ctrl: [(f64, f64); 2],
     /// a₃, the finger command.
     finger_cmd: f64,
     affine: Affine,
@@ -407,12 +444,18 @@ impl Cartesian {
             e0[3 + k] = -rot_err[k];
         }
         let v0 = s.jac * s.qd;
+        // The fingers get their actuators' force alone, as on MuJoCo.
         let mut base = s.bias;
-        if self.blocked_gripper {
-            base.fixed_rows_mut::<2>(ARM).fill(0.0);
+        base.fixed_rows_mut::<2>(ARM).fill(0.0);
+        let fingers = if self.blocked_gripper {
+            None
         } else {
-            for f in ARM..N {
-                base[f] += g.finger_force * action[3] - g.finger_damping * s.qd[f];
+            self.fingers
+        };
+        let mut finger_ctrl = [(0.0, 0.0); 2];
+        if let Some(acts) = &fingers {
+            for (i, act) in acts.iter().enumerate() {
+                finger_ctrl[i] = act.control(s.q[ARM + i], action[3]);
             }
         }
         let mut plan = StepPlan {
@@ -440,7 +483,8 @@ impl Cartesian {
             ),
             ref_ang: Reference::new(g, 1.0, h, substeps),
             omega_track: g.omega_track,
-            blocked_gripper: self.blocked_gripper,
+            fingers,
+            finger_ctrl,
             finger_cmd: action[3],
             affine: Affine {
                 a: MatN::zeros(),
@@ -448,7 +492,7 @@ impl Cartesian {
                 action_dim: 4,
             },
         };
-        plan.affine = plan.feed_forward_affine(g.finger_force);
+        plan.affine = plan.feed_forward_affine();
         plan
     }
 }
@@ -486,8 +530,11 @@ impl StepPlan {
             + self.null_torque(inertia, q, qd)
             + self.base
             + self.damping.component_mul(&(qd - self.qd0));
-        if self.blocked_gripper {
-            tau.fixed_rows_mut::<2>(ARM).fill(0.0);
+        tau.fixed_rows_mut::<2>(ARM).fill(0.0);
+        if let Some(acts) = &self.fingers {
+            for (i, act) in acts.iter().enumerate() {
+                tau[ARM + i] = act.force(self.finger_ctrl[i].0, q[ARM + i], qd[ARM + i]);
+            }
         }
         tau
     }
@@ -499,18 +546,23 @@ impl StepPlan {
     }
 
     /// `Nᵀ (M q̈_null − D q̇)` at (q, q̇): the posture law, and the joint
-    /// damping left to act in the null space (`b` and the damping term
-    /// cancel D q̇ everywhere; MuJoCo's weld only pulls the gripper, so its
-    /// joints' damping still brakes the motions that leave the gripper put).
+    /// arm joints' damping left to act in the null space (`b` and the
+    /// damping term cancel D q̇ everywhere; MuJoCo's weld only pulls the
+    /// gripper, so its joints' damping still brakes the motions that leave
+    /// the gripper put). The fingers keep their own law, damping cancelled.
     fn null_torque(&self, inertia: &TaskInertia, q: &VecN, qd: &VecN) -> VecN {
         let mut qdd = VecN::zeros();
+        let mut arm_damping = VecN::zeros();
         for k in 0..ARM {
             qdd[k] = -self.kn * (q[k] - self.q_rest[k]) - self.dn * qd[k];
+            arm_damping[k] = self.damping[k] * qd[k];
         }
-        inertia.null_mass * qdd - inertia.null_t * self.damping.component_mul(qd)
+        let mut kept = inertia.null_t * arm_damping;
+        kept.fixed_rows_mut::<2>(ARM).fill(0.0);
+        inertia.null_mass * qdd - kept
     }
 
-    fn feed_forward_affine(&self, finger_force: f64) -> Affine {
+    fn feed_forward_affine(&self) -> Affine {
         // The reference's mean acceleration at a = 0 (the angular part of e₀
         // does not depend on a), and per unit of e₀'s linear part.
         let (lin, ang) = (self.ref_lin.mean_acc(), self.ref_ang.mean_acc());
@@ -525,13 +577,16 @@ impl StepPlan {
         for k in 0..3 {
             a.set_column(k, &(self.jt_lambda.column(k) * (-ACTION_SCALE * ae)));
         }
-        if self.blocked_gripper {
-            c.fixed_rows_mut::<2>(ARM).fill(0.0);
-        } else {
-            // `base` holds f_g a₃: take it out of c, into A's fourth column.
-            for f in ARM..N {
-                c[f] -= finger_force * self.finger_cmd;
-                a[(f, 3)] = finger_force;
+        // The fingers: their actuators' force at s_t, affine in a₃ with
+        // slope g du/da₃ (0 where the control is clipped).
+        c.fixed_rows_mut::<2>(ARM).fill(0.0);
+        if let Some(acts) = &self.fingers {
+            for (i, act) in acts.iter().enumerate() {
+                let f = ARM + i;
+                let (u, slope) = self.finger_ctrl[i];
+                let force = act.force(u, self.q0[f], self.qd0[f]);
+                a[(f, 3)] = act.gain * slope;
+                c[f] = force - a[(f, 3)] * self.finger_cmd;
             }
         }
         Affine {
@@ -600,6 +655,13 @@ mod tests {
                 target_quat: UnitQuaternion::identity(),
                 q_rest: SVector::<f64, ARM>::zeros(),
                 blocked_gripper: blocked,
+                fingers: Some(
+                    [FingerActuator {
+                        gain: 30000.0,
+                        bias: [0.0, -30000.0, 0.0],
+                        ctrlrange: [0.0, 0.2],
+                    }; 2],
+                ),
                 damping: VecN::zeros(),
             };
             for action in [[0.0; 4], [1.0, -0.5, 0.25, 0.7], [-1.0, 1.0, -1.0, -1.0]] {

@@ -22,7 +22,8 @@
 
 use super::annotate::{Annotation, ContactQuantities};
 use super::control::{
-    self, ARM, Affine, Cartesian, CartesianGains, ControlMode, GripPose, N, RobotState, VecN,
+    self, ARM, Affine, Cartesian, CartesianGains, ControlMode, FingerActuator, GripPose, N,
+    RobotState, VecN,
 };
 use super::locked_scene::LockedScene;
 use super::obs::{ObsLayout, ObsScratch, observe};
@@ -258,8 +259,37 @@ impl FetchEnv {
         let mut data = Data::new(model);
         let q0 = locked.qpos_from(&params.initial_qpos);
         piper_oracle::kinematics::forward(model, &mut data, &q0)?;
+        // The fingers' position actuators (PickAndPlace), right then left.
+        let fingers = if params.block_gripper {
+            None
+        } else {
+            let actuator = |n: &str| {
+                let joint = model.joint(n);
+                match model.actuators.iter().find(|a| Some(a.joint) == joint) {
+                    Some(a) if a.gear == 1.0 => Ok(FingerActuator {
+                        gain: a.gain,
+                        bias: a.bias,
+                        ctrlrange: a.ctrlrange.unwrap_or([f64::NEG_INFINITY, f64::INFINITY]),
+                    }),
+                    Some(a) => Err(EnvError::Input(format!(
+                        "{}: the actuator of {n} has gear {} (only 1 is supported)",
+                        path.display(),
+                        a.gear
+                    ))),
+                    None => Err(EnvError::Input(format!(
+                        "{}: no actuator drives {n}",
+                        path.display()
+                    ))),
+                }
+            };
+            Some([
+                actuator("robot0:r_gripper_finger_joint")?,
+                actuator("robot0:l_gripper_finger_joint")?,
+            ])
+        };
         let cartesian = Cartesian {
             gains: CartesianGains::default(),
+            fingers,
             target_quat: data.xquat[gripper_body],
             q_rest: SVector::<f64, ARM>::from_column_slice(&q0[..ARM]),
             blocked_gripper: params.block_gripper,
