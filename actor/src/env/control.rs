@@ -549,7 +549,7 @@ impl StepPlan {
     /// arm joints' damping left to act in the null space (`b` and the
     /// damping term cancel D q̇ everywhere; MuJoCo's weld only pulls the
     /// gripper, so its joints' damping still brakes the motions that leave
-    /// the gripper put). The fingers keep their own law, damping cancelled.
+    /// the gripper put). The fingers' rows are replaced by their actuators'.
     fn null_torque(&self, inertia: &TaskInertia, q: &VecN, qd: &VecN) -> VecN {
         let mut qdd = VecN::zeros();
         let mut arm_damping = VecN::zeros();
@@ -557,9 +557,7 @@ impl StepPlan {
             qdd[k] = -self.kn * (q[k] - self.q_rest[k]) - self.dn * qd[k];
             arm_damping[k] = self.damping[k] * qd[k];
         }
-        let mut kept = inertia.null_t * arm_damping;
-        kept.fixed_rows_mut::<2>(ARM).fill(0.0);
-        inertia.null_mass * qdd - kept
+        inertia.null_mass * qdd - inertia.null_t * arm_damping
     }
 
     fn feed_forward_affine(&self) -> Affine {
