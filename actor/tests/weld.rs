@@ -375,6 +375,8 @@ fn random_actions_move_the_joints_as_fast_as_on_mujoco() {
         episodes: u64,
         max_arm_qd: Vec<f64>,
         max_arm_qdd: Vec<f64>,
+        arm_qd_p99: Vec<f64>,
+        gripper_tilt_deg: Vec<f64>,
     }
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -397,9 +399,17 @@ fn random_actions_move_the_joints_as_fast_as_on_mujoco() {
             (x.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
         let (mut qd_max, mut qdd_max) = (Vec::new(), Vec::new());
+        let (mut per_joint, mut tilt) = (vec![Vec::new(); 7], Vec::new());
+        let gripper = |env: &FetchEnv| {
+            env.body_poses()
+                .find(|b| b.name == "robot0:gripper_link")
+                .map(|b| b.quat)
+                .expect("the gripper link")
+        };
         for ep in 0..t.episodes {
             env.reset(ep, &ResetOverrides::default()).expect("reset");
             let mut prev = env.state().1[..7].to_vec();
+            let q0 = gripper(&env);
             for _ in 0..50 {
                 let a: Vec<f64> = (0..4).map(|_| uniform()).collect();
                 env.step(&a).expect("step");
@@ -410,6 +420,12 @@ fn random_actions_move_the_joints_as_fast_as_on_mujoco() {
                         .zip(&prev)
                         .fold(0.0f64, |m, (v, p)| m.max(((v - p) / 0.04).abs())),
                 );
+                for (j, v) in qd.iter().enumerate() {
+                    per_joint[j].push(v.abs());
+                }
+                let q = gripper(&env);
+                let dot: f64 = (0..4).map(|i| q[i] * q0[i]).sum::<f64>().abs().min(1.0);
+                tilt.push(2.0 * dot.acos().to_degrees());
                 prev = qd;
             }
         }
@@ -424,6 +440,22 @@ fn random_actions_move_the_joints_as_fast_as_on_mujoco() {
         println!(
             "{}: percentiles {:?} of the fastest arm joint (rad/s) ours {:.2?}, MuJoCo {:.2?}; of its acceleration (rad/s²) ours {:.0?}, MuJoCo {:.0?}",
             t.task, r.percentiles, ours_qd, t.max_arm_qd, ours_qdd, t.max_arm_qdd
+        );
+        // Printed, not asserted: where the remaining gap comes from.
+        let p99: Vec<f64> = per_joint
+            .iter_mut()
+            .map(|v| {
+                v.sort_by(f64::total_cmp);
+                v[((v.len() - 1) as f64 * 0.99).round() as usize]
+            })
+            .collect();
+        println!(
+            "{}: p99 of each arm joint's speed ours {:.2?}, MuJoCo {:.2?}; gripper tilt from reset (deg) ours {:.2?}, MuJoCo {:.2?}",
+            t.task,
+            p99,
+            t.arm_qd_p99,
+            pct(&mut tilt),
+            t.gripper_tilt_deg
         );
         // Median and 99th percentile within 1.6× of MuJoCo's (2026-12-23,
         // FetchReach: speed 1.17× and 1.40×, acceleration 1.21× and 1.51×;
