@@ -545,8 +545,8 @@ impl StepPlan {
         &self.affine
     }
 
-    /// `Nᵀ (M q̈_null − D q̇)` at (q, q̇): the posture law, and the joint
-    /// arm joints' damping left to act in the null space (`b` and the
+    /// `Nᵀ (M q̈_null − D_arm q̇)` at (q, q̇): the posture law, and the arm
+    /// joints' damping left to act in the null space (`b` and the
     /// damping term cancel D q̇ everywhere; MuJoCo's weld only pulls the
     /// gripper, so its joints' damping still brakes the motions that leave
     /// the gripper put). The fingers' rows are replaced by their actuators'.
