@@ -169,8 +169,9 @@ fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
         held.len()
     );
     // The penalty issue's target is the closure level (≤ 0.1). Measured
-    // 2026-12-23: 2.51 → 0.25 here (0.43 before the controller's null space
-    // kept the joints' damping); the median held-out step is at 0.14, and the
+    // 2026-12-23: 2.61 → 0.27 here (0.43 before the controller's null space
+    // kept the joints' damping, 0.25 with it and before the weld's coupled
+    // rows); the median held-out step is at 0.14, and the
     // 5 % of steps where random actions whip the arm hold half of the
     // squared residual. 9500 steps of data and 10 000 PINN steps: median
     // 0.089, RMS 0.26. The PINN learns most of the dynamics but not to closure.

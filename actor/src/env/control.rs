@@ -11,7 +11,8 @@
 //!
 //!   ```text
 //!   e_k   reference error to the target: e₀ = [−0.05 a_xyz ; −rot(R* R_t⁻¹)], ė₀ = J q̇_t,
-//!         ë_k = f (−B ė_k − K d e_k),  ė_{k+1} = ė_k + h ë_k,  e_{k+1} = e_k + h ė_{k+1}
+//!         ë_k = G (−B ė_k − K d e_k) + (I − G) a₀,  ė_{k+1} = ė_k + h ë_k,  e_{k+1} = e_k + h ė_{k+1}
+//!         G = A (A + R)⁻¹,  A = J M⁻¹ Jᵀ,  a₀ = −J M⁻¹ b            (at s_t)
 //!   ê_k   = [x_k − (x_t + 0.05 a_xyz) ; −rot(R* R_k⁻¹)],  v_k = J(q_k) q̇_k   (measured)
 //!   F_k   = Λ (ë_k − J̇q̇ + P_ang fb_k) + m_fb P_lin fb_k,
 //!   fb_k  = 2ω_in (ė_k − v_k) + ω_in² (e_k − ê_k)
@@ -24,9 +25,14 @@
 //!   ```
 //!   The reference is MuJoCo's weld law integrated the way MuJoCo does
 //!   (semi-implicit Euler at the 2 ms substep): solref (tc 0.02, ζ 1) and
-//!   solimp d = 0.95 give `B = 2/(d tc)`, `K = 1/(d² tc² ζ²)`, and the
-//!   weld's compliance R = 2.415e-3 scales the free-space acceleration by
-//!   `f = 1/(1 + R·tr(Λ_lin)/3)` (≈ 0.95). The inner loop tracks it with
+//!   solimp d = 0.95 give `B = 2/(d tc)`, `K = 1/(d² tc² ζ²)`, and MuJoCo's
+//!   soft-constraint solve gives the six weld rows `a₀ + G (a_ref − a₀)`:
+//!   R = diag(2.415e-3 ×3, 3.992e-2 ×3) is the weld's `efc_R` ((1 − d)/d
+//!   times the gripper's `body_invweight0`), so G ≈ 0.95 on its diagonal,
+//!   couples the rows through A, and lets the arm sag under gravity and lag
+//!   against its joints' damping by (I − G) a₀ as on MuJoCo (a small
+//!   upward step covers 0.596 of its command and a downward one 0.635;
+//!   MuJoCo 0.593 and 0.627). The inner loop tracks it with
 //!   ω_in = 250 s⁻¹ (ω_in h = 0.5: the explicit PD is stable and its damping
 //!   dead-beat); its linear part uses an isotropic mass m_fb, the smallest
 //!   eigenvalue of Λ's translational block, so that a blocked gripper pushes
@@ -39,7 +45,7 @@
 //!   changes within the step, in the task space only: `−Nᵀ D_arm q̇_k`, the
 //!   arm joints' damping, leaves the null space as damped as MuJoCo's, where
 //!   the weld pulls only the gripper). Measured against MuJoCo on the same episodes
-//!   (`actor/tests/weld.rs`): free-space steps 0.62/0.67/0.665 of 0.05·a
+//!   (`actor/tests/weld.rs`): free-space steps 0.61/0.66/0.66 of 0.05·a
 //!   (MuJoCo 0.61/0.66/0.65), a blocked gripper pushes with ≈ 20 kN per
 //!   unit action (MuJoCo 55 kN).
 //!
@@ -206,8 +212,11 @@ pub struct CartesianGains {
     /// The weld's impedance d (`solimp` d_max at |r| ≥ 1 mm).
     pub weld_impedance: f64,
     /// The weld's translational compliance R (MuJoCo's constraint
-    /// regulariser; m/N·s²): free-space acceleration is `a_ref / (1 + R Λ)`.
+    /// regulariser `efc_R` of its three position rows, (1 − d)/d times the
+    /// gripper's `body_invweight0`; 1/kg).
     pub weld_compliance: f64,
+    /// The same for its three rotation rows (1/(kg·m²)).
+    pub weld_compliance_rot: f64,
     /// ω_in of the inner tracking loop (1/s), critically damped.
     pub omega_track: f64,
     /// Null-space posture stiffness k_n (1/s²).
@@ -226,6 +235,7 @@ impl Default for CartesianGains {
             weld_dampratio: 1.0,
             weld_impedance: 0.95,
             weld_compliance: 2.415e-3,
+            weld_compliance_rot: 3.992e-2,
             omega_track: 250.0,
             kn: 4.0,
             dn: 4.0,
@@ -268,64 +278,85 @@ pub struct GripPose {
 /// Most physics substeps per control step the plan holds coefficients for.
 pub const MAX_SUBSTEPS: usize = 64;
 
-/// The weld's reference response over one control step, MuJoCo's way: the
-/// error e to the target follows `ë = f (−B ė − K d e)` integrated by
-/// semi-implicit Euler at the substep h (`B = 2/(d tc)`,
-/// `K = 1/(d² tc² ζ²)`, f the compliance factor). Linear in (e₀, ė₀): stored
-/// as the coefficients of e₀ and ė₀ in e_k, ė_k and ë_k per substep.
+/// The weld's reference response over one control step, MuJoCo's way. Its
+/// soft constraint gives the six weld rows the acceleration
+/// `ë = a₀ + G (a_ref − a₀)`, `G = A (A + R)⁻¹`, `A = J M⁻¹ Jᵀ`, with
+/// `a_ref = −B ė − K d e` (`B = 2/(d tc)`, `K = 1/(d² tc² ζ²)`), R the
+/// weld's regulariser and a₀ = −J M⁻¹ b the rows' acceleration without the
+/// weld (gravity, damping, Coriolis): the rows are coupled through A, and
+/// the arm lags and sags by `(I − G)(a₀ − a_ref)` as on MuJoCo. G and a₀
+/// are frozen at s_t; e and ė are integrated by semi-implicit Euler at the
+/// substep h, as MuJoCo does.
 #[derive(Clone, Copy, Debug)]
 struct Reference {
     n: usize,
-    err: [(f64, f64); MAX_SUBSTEPS],
-    vel: [(f64, f64); MAX_SUBSTEPS],
-    acc: [(f64, f64); MAX_SUBSTEPS],
+    err: [Vec6; MAX_SUBSTEPS],
+    vel: [Vec6; MAX_SUBSTEPS],
+    acc: [Vec6; MAX_SUBSTEPS],
 }
 
-impl Reference {
-    fn new(g: &CartesianGains, factor: f64, h: f64, substeps: usize) -> Reference {
+/// The weld's response law over a step: `ë = G a_ref(e, ė) + drift`.
+#[derive(Clone, Copy, Debug)]
+struct WeldLaw {
+    /// G = A (A + R)⁻¹.
+    mix: SMatrix<f64, 6, 6>,
+    /// (I − G) a₀.
+    drift: Vec6,
+    /// B and K d of a_ref.
+    b: f64,
+    k: f64,
+    h: f64,
+    n: usize,
+}
+
+impl WeldLaw {
+    fn new(
+        g: &CartesianGains,
+        mix: SMatrix<f64, 6, 6>,
+        drift: Vec6,
+        h: f64,
+        substeps: usize,
+    ) -> WeldLaw {
         let d = g.weld_impedance;
-        let b = 2.0 / (d * g.weld_timeconst);
-        let k = 1.0 / (d * d * g.weld_timeconst.powi(2) * g.weld_dampratio.powi(2)) * d;
-        let n = substeps.clamp(1, MAX_SUBSTEPS);
+        WeldLaw {
+            mix,
+            drift,
+            b: 2.0 / (d * g.weld_timeconst),
+            k: 1.0 / (d * d * g.weld_timeconst.powi(2) * g.weld_dampratio.powi(2)) * d,
+            h,
+            n: substeps.clamp(1, MAX_SUBSTEPS),
+        }
+    }
+
+    /// The reference from (e₀, ė₀), with the drift or without it.
+    fn reference(&self, e0: &Vec6, v0: &Vec6, with_drift: bool) -> Reference {
         let mut r = Reference {
-            n,
-            err: [(0.0, 0.0); MAX_SUBSTEPS],
-            vel: [(0.0, 0.0); MAX_SUBSTEPS],
-            acc: [(0.0, 0.0); MAX_SUBSTEPS],
+            n: self.n,
+            err: [Vec6::zeros(); MAX_SUBSTEPS],
+            vel: [Vec6::zeros(); MAX_SUBSTEPS],
+            acc: [Vec6::zeros(); MAX_SUBSTEPS],
         };
-        for basis in 0..2 {
-            let (mut e, mut v) = if basis == 0 { (1.0, 0.0) } else { (0.0, 1.0) };
-            for i in 0..n {
-                let a = factor * (-b * v - k * e);
-                let set = |slot: &mut (f64, f64), x: f64| {
-                    if basis == 0 { slot.0 = x } else { slot.1 = x }
-                };
-                set(&mut r.err[i], e);
-                set(&mut r.vel[i], v);
-                set(&mut r.acc[i], a);
-                v += h * a;
-                e += h * v;
+        let (mut e, mut v) = (*e0, *v0);
+        for i in 0..self.n {
+            let mut a = self.mix * (v * -self.b - e * self.k);
+            if with_drift {
+                a += self.drift;
             }
+            r.err[i] = e;
+            r.vel[i] = v;
+            r.acc[i] = a;
+            v += a * self.h;
+            e += v * self.h;
         }
         r
     }
-
-    /// Mean of ë's coefficients over the step.
-    fn mean_acc(&self) -> (f64, f64) {
-        let n = self.n as f64;
-        self.acc[..self.n]
-            .iter()
-            .fold((0.0, 0.0), |(x, y), a| (x + a.0 / n, y + a.1 / n))
-    }
 }
 
-/// `coef.0 · e0 + coef.1 · v0` for the linear rows with `lin` and the
-/// angular rows with `ang`.
-fn combine(lin: (f64, f64), ang: (f64, f64), e0: &Vec6, v0: &Vec6) -> Vec6 {
-    Vec6::from_fn(|r, _| {
-        let c = if r < 3 { lin } else { ang };
-        c.0 * e0[r] + c.1 * v0[r]
-    })
+impl Reference {
+    /// Mean of ë over the step.
+    fn mean_acc(&self) -> Vec6 {
+        self.acc[..self.n].iter().sum::<Vec6>() / self.n as f64
+    }
 }
 
 /// One control step of the Cartesian controller, planned at s_t.
@@ -352,10 +383,9 @@ pub struct StepPlan {
     q_rest: SVector<f64, ARM>,
     kn: f64,
     dn: f64,
-    /// Reference of the linear rows (with the compliance factor) and the
-    /// angular rows.
-    ref_lin: Reference,
-    ref_ang: Reference,
+    /// The weld's law over the step and the reference it gives from (e₀, ė₀).
+    law: WeldLaw,
+    reference: Reference,
     omega_track: f64,
     /// The fingers' actuators and this step's controls u_f with du_f/da₃.
     fingers: Option<[FingerActuator; 2]>,
@@ -385,6 +415,8 @@ struct TaskInertia {
     null_mass: MatN,
     /// Nᵀ.
     null_t: MatN,
+    /// J M⁻¹ (unweighted).
+    j_minv: SMatrix<f64, 6, N>,
 }
 
 impl TaskInertia {
@@ -423,6 +455,7 @@ impl TaskInertia {
             lambda,
             null_mass: null.transpose() * mass,
             null_t: null.transpose(),
+            j_minv: jac * minv,
         }
     }
 }
@@ -444,6 +477,24 @@ impl Cartesian {
             e0[3 + k] = -rot_err[k];
         }
         let v0 = s.jac * s.qd;
+        // MuJoCo's weld: G = A (A + R)⁻¹ and a₀ = −J M⁻¹ b, at s_t.
+        let mobility = inertia.j_minv * s.jac.transpose();
+        let mut regularised = mobility;
+        for r in 0..6 {
+            regularised[(r, r)] += if r < 3 {
+                g.weld_compliance
+            } else {
+                g.weld_compliance_rot
+            };
+        }
+        // (A + R)⁻¹ A, transposed (both symmetric).
+        let mix = regularised
+            .cholesky()
+            .map(|c| c.solve(&mobility).transpose())
+            .unwrap_or_else(SMatrix::<f64, 6, 6>::identity);
+        let a0 = -(inertia.j_minv * s.bias);
+        let drift = (SMatrix::<f64, 6, 6>::identity() - mix) * a0;
+        let law = WeldLaw::new(g, mix, drift, h, substeps);
         // The fingers get their actuators' force alone, as on MuJoCo.
         let mut base = s.bias;
         base.fixed_rows_mut::<2>(ARM).fill(0.0);
@@ -475,13 +526,8 @@ impl Cartesian {
             q_rest: self.q_rest,
             kn: g.kn,
             dn: g.dn,
-            ref_lin: Reference::new(
-                g,
-                1.0 / (1.0 + g.weld_compliance * lambda.fixed_view::<3, 3>(0, 0).trace() / 3.0),
-                h,
-                substeps,
-            ),
-            ref_ang: Reference::new(g, 1.0, h, substeps),
+            law,
+            reference: law.reference(&e0, &v0, true),
             omega_track: g.omega_track,
             fingers,
             finger_ctrl,
@@ -508,11 +554,12 @@ impl StepPlan {
             self.inertia_q = *q;
         }
         let inertia = &self.inertia;
-        let i = k.min(self.ref_lin.n - 1);
-        let (l, a) = (&self.ref_lin, &self.ref_ang);
-        let ref_err = combine(l.err[i], a.err[i], &self.e0, &self.v0);
-        let ref_vel = combine(l.vel[i], a.vel[i], &self.e0, &self.v0);
-        let ref_acc = combine(l.acc[i], a.acc[i], &self.e0, &self.v0);
+        let i = k.min(self.reference.n - 1);
+        let (ref_err, ref_vel, ref_acc) = (
+            self.reference.err[i],
+            self.reference.vel[i],
+            self.reference.acc[i],
+        );
         let mut err = Vec6::zeros();
         err.fixed_rows_mut::<3>(0)
             .copy_from(&(grip.x - self.target));
@@ -562,18 +609,20 @@ impl StepPlan {
 
     fn feed_forward_affine(&self) -> Affine {
         // The reference's mean acceleration at a = 0 (the angular part of e₀
-        // does not depend on a), and per unit of e₀'s linear part.
-        let (lin, ang) = (self.ref_lin.mean_acc(), self.ref_ang.mean_acc());
-        let ae = lin.0;
+        // does not depend on a), and per unit of e₀'s linear part (the law
+        // is linear in e₀).
         let mut e0_free = self.e0;
         e0_free.fixed_rows_mut::<3>(0).fill(0.0);
-        let acc0 = combine(lin, ang, &e0_free, &self.v0);
+        let acc0 = self.law.reference(&e0_free, &self.v0, true).mean_acc();
         let mut c = self.jt_lambda * (acc0 - self.jdot_qd)
             + self.null_torque(&self.inertia, &self.q0, &self.qd0)
             + self.base;
         let mut a = MatN::zeros();
         for k in 0..3 {
-            a.set_column(k, &(self.jt_lambda.column(k) * (-ACTION_SCALE * ae)));
+            let mut unit = Vec6::zeros();
+            unit[k] = 1.0;
+            let per_unit = self.law.reference(&unit, &Vec6::zeros(), false).mean_acc();
+            a.set_column(k, &(self.jt_lambda * per_unit * -ACTION_SCALE));
         }
         // The fingers: their actuators' force at s_t, affine in a₃ with
         // slope g du/da₃ (0 where the control is clipped).
@@ -666,9 +715,8 @@ mod tests {
                 let mut plan = ctl.plan(&s, &action, 20, 0.002);
                 let mut mean = VecN::zeros();
                 for k in 0..20 {
-                    let (l, a) = (&plan.ref_lin, &plan.ref_ang);
-                    let e = combine(l.err[k], a.err[k], &plan.e0, &plan.v0);
-                    let v = combine(l.vel[k], a.vel[k], &plan.e0, &plan.v0);
+                    let e = plan.reference.err[k];
+                    let v = plan.reference.vel[k];
                     let ang = Vector3::new(e[3], e[4], e[5]);
                     let grip = GripPose {
                         x: plan.target + Vector3::new(e[0], e[1], e[2]),
@@ -693,9 +741,19 @@ mod tests {
         // From rest, one control step of the weld law covers 0.60–0.62 of
         // the commanded displacement (MuJoCo: 0.59–0.62, see actor/tests/weld.rs).
         let g = CartesianGains::default();
-        let r = Reference::new(&g, 1.0 / (1.0 + g.weld_compliance * 20.0), 0.002, 20);
+        let f = 1.0 / (1.0 + g.weld_compliance * 20.0);
+        let law = WeldLaw::new(
+            &g,
+            SMatrix::<f64, 6, 6>::identity() * f,
+            Vec6::zeros(),
+            0.002,
+            20,
+        );
+        let mut unit = Vec6::zeros();
+        unit[0] = 1.0;
+        let r = law.reference(&unit, &Vec6::zeros(), false);
         // e after the last substep: one more semi-implicit Euler step.
-        let (e, v, a) = (r.err[19].0, r.vel[19].0, r.acc[19].0);
+        let (e, v, a) = (r.err[19][0], r.vel[19][0], r.acc[19][0]);
         let v_end = v + 0.002 * a;
         let e_end = e + 0.002 * v_end;
         let covered = 1.0 - e_end;
