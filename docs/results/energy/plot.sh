@@ -1,9 +1,16 @@
 #!/usr/bin/env sh
-# Regenerates push-sac-energy-ablation.{svg,png} from the committed curves
+# Regenerates the figures of this directory from the committed curves
 # (run from the repository root; needs target/release/piper).
-exec target/release/piper plot \
+set -e
+target/release/piper plot \
   --title "FetchPush-v4, SAC+HER, no demonstrations" \
   --subtitle "UTD 1, batch 256, [256,256], TD-target clip, eps 0.3; 100 eval episodes / 20k steps; seeds 42, 43 / 42; 2026-12-22, 6a47bba" \
   --series "energy prioritisation=docs/results/energy/FetchPush-v4-sac-utd1-energy-42.metrics.csv,docs/results/energy/FetchPush-v4-sac-utd1-energy-43.metrics.csv" \
   --series "uniform replay (stopped at 220k)=docs/results/energy/FetchPush-v4-sac-utd1-42.partial.metrics.csv" \
   --out docs/results/energy/push-sac-energy-ablation
+target/release/piper plot \
+  --title "FetchPickAndPlace-v4 and FetchSlide-v4, SAC+HER, no demonstrations" \
+  --subtitle "the Push recipe (sac-reduced); 100 eval episodes / 20k steps; seed 42; stopped before 500k; 2026-12-23, ace1780" \
+  --series "PickAndPlace=docs/results/energy/FetchPickAndPlace-v4-sac-utd1-energy-42.partial.metrics.csv" \
+  --series "Slide=docs/results/energy/FetchSlide-v4-sac-utd1-energy-42.partial.metrics.csv" \
+  --out docs/results/energy/pick-slide-sac
