@@ -14,12 +14,13 @@ Usage (repo root; pip install mujoco==3.11.0 gymnasium-robotics==1.4.2 numpy):
 """
 import datetime, json
 
+import os, sys
+
 import gymnasium as gym
-import gymnasium_robotics
 import numpy as np
 
-gym.register_envs(gymnasium_robotics)
-ARM = ["shoulder_pan", "shoulder_lift", "upperarm_roll", "elbow_flex", "forearm_roll", "wrist_flex", "wrist_roll"]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from edge_reference import ARM  # noqa: E402  (the arm joints, named once)
 PCT = [50, 90, 99, 99.9, 100]
 OUT = "actor/tests/fixtures/random_joint_speeds_mujoco.json"
 

@@ -254,19 +254,15 @@ impl ActorWorker {
         for (i, r) in results.into_iter().enumerate() {
             let outcome = match r.outcome {
                 Ok(outcome) => outcome,
-                Err(NoStep::Diverged(why)) => {
-                    self.stats.diverged += 1;
-                    tracing::warn!(
-                        actor,
-                        diverged = self.stats.diverged,
-                        "episode abandoned, the env sits out its remaining steps: {why}"
-                    );
-                    if let Some(first) = r.reset_obs {
-                        self.obs[i] = first;
+                Err(no_step) => {
+                    if let NoStep::Diverged(why) = no_step {
+                        self.stats.diverged += 1;
+                        tracing::warn!(
+                            actor,
+                            diverged = self.stats.diverged,
+                            "episode abandoned, the env sits out its remaining steps: {why}"
+                        );
                     }
-                    continue;
-                }
-                Err(NoStep::SittingOut) => {
                     if let Some(first) = r.reset_obs {
                         self.obs[i] = first;
                     }

@@ -328,6 +328,27 @@ impl WeldLaw {
         }
     }
 
+    /// Integrates the law from (e₀, ė₀), with the drift or without it,
+    /// handing `each(i, e_i, ė_i, ë_i)` every substep.
+    fn integrate(
+        &self,
+        e0: &Vec6,
+        v0: &Vec6,
+        with_drift: bool,
+        mut each: impl FnMut(usize, Vec6, Vec6, Vec6),
+    ) {
+        let (mut e, mut v) = (*e0, *v0);
+        for i in 0..self.n {
+            let mut a = self.mix * (v * -self.b - e * self.k);
+            if with_drift {
+                a += self.drift;
+            }
+            each(i, e, v, a);
+            v += a * self.h;
+            e += v * self.h;
+        }
+    }
+
     /// The reference from (e₀, ė₀), with the drift or without it.
     fn reference(&self, e0: &Vec6, v0: &Vec6, with_drift: bool) -> Reference {
         let mut r = Reference {
@@ -336,26 +357,19 @@ impl WeldLaw {
             vel: [Vec6::zeros(); MAX_SUBSTEPS],
             acc: [Vec6::zeros(); MAX_SUBSTEPS],
         };
-        let (mut e, mut v) = (*e0, *v0);
-        for i in 0..self.n {
-            let mut a = self.mix * (v * -self.b - e * self.k);
-            if with_drift {
-                a += self.drift;
-            }
+        self.integrate(e0, v0, with_drift, |i, e, v, a| {
             r.err[i] = e;
             r.vel[i] = v;
             r.acc[i] = a;
-            v += a * self.h;
-            e += v * self.h;
-        }
+        });
         r
     }
-}
 
-impl Reference {
-    /// Mean of ë over the step.
-    fn mean_acc(&self) -> Vec6 {
-        self.acc[..self.n].iter().sum::<Vec6>() / self.n as f64
+    /// Mean of ë over the step from (e₀, ė₀), without storing the reference.
+    fn mean_acc(&self, e0: &Vec6, v0: &Vec6, with_drift: bool) -> Vec6 {
+        let mut sum = Vec6::zeros();
+        self.integrate(e0, v0, with_drift, |_, _, _, a| sum += a);
+        sum / self.n as f64
     }
 }
 
@@ -546,11 +560,18 @@ impl Cartesian {
 impl StepPlan {
     /// The torque to hold over substep `k` (0-based) given the scene's joint
     /// positions and velocities at its start, the grip pose they give and
-    /// the mass matrix there (used once the arm has moved more than
+    /// the mass matrix there (read only once the arm has moved more than
     /// [`RELINEARISE_AFTER`] from where Λ was last evaluated).
-    pub fn torque(&mut self, k: usize, q: &VecN, qd: &VecN, grip: &GripPose, mass: &MatN) -> VecN {
+    pub fn torque(
+        &mut self,
+        k: usize,
+        q: &VecN,
+        qd: &VecN,
+        grip: &GripPose,
+        mass: impl FnOnce() -> MatN,
+    ) -> VecN {
         if (q - self.inertia_q).fixed_rows::<ARM>(0).amax() > RELINEARISE_AFTER {
-            self.inertia = TaskInertia::new(mass, &grip.jac, self.epsilon);
+            self.inertia = TaskInertia::new(&mass(), &grip.jac, self.epsilon);
             self.inertia_q = *q;
         }
         let inertia = &self.inertia;
@@ -613,7 +634,7 @@ impl StepPlan {
         // is linear in e₀).
         let mut e0_free = self.e0;
         e0_free.fixed_rows_mut::<3>(0).fill(0.0);
-        let acc0 = self.law.reference(&e0_free, &self.v0, true).mean_acc();
+        let acc0 = self.law.mean_acc(&e0_free, &self.v0, true);
         let mut c = self.jt_lambda * (acc0 - self.jdot_qd)
             + self.null_torque(&self.inertia, &self.q0, &self.qd0)
             + self.base;
@@ -621,7 +642,7 @@ impl StepPlan {
         for k in 0..3 {
             let mut unit = Vec6::zeros();
             unit[k] = 1.0;
-            let per_unit = self.law.reference(&unit, &Vec6::zeros(), false).mean_acc();
+            let per_unit = self.law.mean_acc(&unit, &Vec6::zeros(), false);
             a.set_column(k, &(self.jt_lambda * per_unit * -ACTION_SCALE));
         }
         // The fingers: their actuators' force at s_t, affine in a₃ with
@@ -724,7 +745,7 @@ mod tests {
                         vel: v,
                         jac: s.jac,
                     };
-                    mean += plan.torque(k, &s.q, &s.qd, &grip, &s.mass) / 20.0;
+                    mean += plan.torque(k, &s.q, &s.qd, &grip, || s.mass) / 20.0;
                 }
                 let affine = plan.affine().apply(&action);
                 let err = (mean - affine).amax();

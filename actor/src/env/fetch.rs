@@ -555,8 +555,9 @@ impl FetchEnv {
                         (jacp, jacr),
                         &qd_k,
                     )?;
-                    let m_k = d_k.mass_matrix.fixed_view::<N, N>(0, 0).into_owned();
-                    p.torque(k, &q_k, &qd_k, &grip, &m_k)
+                    p.torque(k, &q_k, &qd_k, &grip, || {
+                        d_k.mass_matrix.fixed_view::<N, N>(0, 0).into_owned()
+                    })
                 }
                 None => held,
             };

@@ -49,8 +49,9 @@ pub struct VecEnv {
     envs: Vec<FetchEnv>,
     base_seed: u64,
     episodes: Vec<u64>,
-    /// Per environment: steps still to sit out of an abandoned episode.
-    sitting_out: Vec<usize>,
+    /// Per environment: whether it is sitting out an abandoned episode
+    /// (until `steps` reaches the episode's length).
+    abandoned: Vec<bool>,
     /// Per environment: steps taken (or sat out) in the current episode.
     steps: Vec<usize>,
 }
@@ -65,7 +66,7 @@ impl VecEnv {
             envs,
             base_seed: 0,
             episodes: vec![0; n],
-            sitting_out: vec![0; n],
+            abandoned: vec![false; n],
             steps: vec![0; n],
         })
     }
@@ -94,7 +95,7 @@ impl VecEnv {
     pub fn reset(&mut self, base_seed: u64) -> Result<Vec<Observation>, EnvError> {
         self.base_seed = base_seed;
         self.episodes.fill(0);
-        self.sitting_out.fill(0);
+        self.abandoned.fill(false);
         self.steps.fill(0);
         (0..self.envs.len())
             .map(|i| self.envs[i].reset(episode_seed(base_seed, i, 0), &ResetOverrides::default()))
@@ -122,7 +123,7 @@ impl VecEnv {
         }
         self.base_seed = base_seed;
         self.episodes.copy_from_slice(episodes);
-        self.sitting_out.fill(0);
+        self.abandoned.fill(false);
         self.steps.fill(0);
         (0..self.envs.len())
             .map(|i| {
@@ -166,15 +167,16 @@ impl VecEnv {
         }
         let mut out = Vec::with_capacity(actions.len());
         for (i, action) in actions.iter().enumerate() {
-            if self.sitting_out[i] > 0 {
-                self.sitting_out[i] -= 1;
+            let env = &mut self.envs[i];
+            let last = self.steps[i] + 1 >= env.params().max_episode_steps;
+            if self.abandoned[i] {
+                self.abandoned[i] = !last;
                 out.push(VecStep {
                     outcome: Err(NoStep::SittingOut),
-                    reset_obs: self.count_step(i, self.sitting_out[i] == 0)?,
+                    reset_obs: self.count_step(i, last)?,
                 });
                 continue;
             }
-            let env = &mut self.envs[i];
             let outcome = match env.step(action) {
                 Ok(o) => o,
                 Err(EnvError::Diverged(why)) => {
@@ -194,14 +196,10 @@ impl VecEnv {
                         action
                     );
                     env.rebuild()?;
-                    let left = env
-                        .params()
-                        .max_episode_steps
-                        .saturating_sub(self.steps[i] + 1);
-                    self.sitting_out[i] = left;
+                    self.abandoned[i] = !last;
                     out.push(VecStep {
                         outcome: Err(NoStep::Diverged(why)),
-                        reset_obs: self.count_step(i, left == 0)?,
+                        reset_obs: self.count_step(i, last)?,
                     });
                     continue;
                 }
