@@ -320,7 +320,10 @@ fn a_killed_actor_is_restarted_and_the_run_completes() {
     assert_eq!(c["rejected_nonfinite"], 0);
     assert_eq!(c["rejected_layout"], 0);
     // The killed actor's half episode is dropped when the restarted one
-    // starts (never mixed with it); every stored record is valid.
+    // starts (never mixed with it), and only it: its last queued records
+    // may arrive after the successor's first ones (a failure once stored
+    // 2916: the successor's first episode had been dropped too). Every
+    // stored record is valid.
     let stored = replay_is_clean(&dir);
     assert!((3000 - 50..=3000).contains(&stored), "{stored} records");
     let _ = std::fs::remove_dir_all(&dir);

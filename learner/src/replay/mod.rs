@@ -155,9 +155,18 @@ impl Replay {
             .last()
             .is_none_or(|l| l.episode == t.episode && l.step + 1 == t.step);
         if !continues {
+            if t.step != 0 {
+                // A step is missing, or this is a straggler of an episode no
+                // longer open: a dead actor's last records can arrive after
+                // its restarted successor's first ones (iceoryx2 keeps order
+                // per publisher, not across them). Dropped; the open episode
+                // is kept, and one with a gap never completes: it is
+                // replaced by the next episode's step 0.
+                return;
+            }
             // A new episode started before the old one ended (an actor
-            // restart, possibly reusing the episode number) or a step is
-            // missing: the unfinished one is dropped, never half-stored.
+            // restart, possibly reusing the episode number): the
+            // unfinished one is dropped, never half-stored.
             ep.clear();
         }
         if ep.is_empty() && t.step != 0 {
@@ -439,6 +448,35 @@ mod tests {
             r.push(t);
         }
         assert_eq!(r.len(), 50);
+    }
+
+    #[test]
+    fn a_dead_actors_stragglers_do_not_cost_its_successor_an_episode() {
+        let mut r = Replay::new(ReplayConfig::uniform(500, 50, 0), Box::new(sparse));
+        // Actor 1 dies 30 steps into episode 4; its successor (incarnation 1:
+        // episodes from 1 << 32) starts, and the dead one's last queued
+        // records arrive in the middle of the successor's first episode.
+        let old = episode(1, 4, 50);
+        let new = episode(1, 1 << 32, 50);
+        for t in &old[..25] {
+            r.push(*t);
+        }
+        for t in &new[..10] {
+            r.push(*t);
+        }
+        for t in &old[25..30] {
+            r.push(*t);
+        }
+        for t in &new[10..] {
+            r.push(*t);
+        }
+        assert_eq!(r.len(), 50, "the successor's episode is stored whole");
+        let mut b = Batch::default();
+        r.sample(200, &mut rand_pcg::Pcg64::seed_from_u64(3), &mut b);
+        assert!(
+            r.rows(&b).all(|row| row.t.episode == 1 << 32),
+            "never mixed"
+        );
     }
 
     #[test]
