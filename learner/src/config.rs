@@ -98,7 +98,7 @@ pub struct NetConfig {
     pub device: ComputeDevice,
     /// Threads of the learner's large matrix products on the CPU; 0
     /// (default) = automatic: one for small networks, else the machine's
-    /// cores less the actor processes on it ([`crate::threads::resolve`]).
+    /// cores ([`crate::threads::resolve`]).
     pub threads: usize,
 }
 

@@ -33,19 +33,22 @@ pub fn largest_product(cfg: &TrainConfig) -> usize {
 /// when it is non-zero. Else one when no product of an update reaches
 /// [`PARALLEL_PRODUCT`] (a second thread would only add rayon's overhead to
 /// the batched small products: SAC [64, 64] at batch 256 measured 3–10 %
-/// slower with two); otherwise every core of the machine less
-/// `busy_actors`, the actor processes stepping environments on this machine
-/// while the learner updates, and at least one. An in-process run has none:
-/// its actor thread steps one round and then waits for the learner.
-pub fn resolve(cfg: &TrainConfig, busy_actors: usize) -> usize {
+/// slower with two); otherwise every core of the machine, whatever the
+/// number of actor processes on it. An update that large makes the learner
+/// the bottleneck, and actors paced by it wait most of the time: FetchPush
+/// SAC [256, 256] at batch 256, one update per transition, ran 1.25–1.4×
+/// faster with two threads than with one on 2 cores with one *and* with two
+/// actor processes (`piper bench system --threads 1,2`, README "Learner
+/// threads"). Taking the cores less the actors, as this did before, kept
+/// the learner on one.
+pub fn resolve(cfg: &TrainConfig) -> usize {
     if cfg.net.threads > 0 {
         return cfg.net.threads;
     }
     if largest_product(cfg) < PARALLEL_PRODUCT {
         return 1;
     }
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    cores.saturating_sub(busy_actors).max(1)
+    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 /// Sizes rayon's global pool to `threads` and returns the size in use: the
@@ -74,17 +77,17 @@ mod tests {
     }
 
     #[test]
-    fn an_explicit_count_wins_small_networks_stay_serial_and_actors_keep_their_cores() {
+    fn an_explicit_count_wins_and_small_networks_stay_serial() {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        assert_eq!(resolve(&cfg(64, 256, 3), 8), 3);
-        assert_eq!(resolve(&cfg(64, 256, 0), 0), 1);
-        assert_eq!(resolve(&cfg(256, 256, 0), 0), cores);
-        assert_eq!(resolve(&cfg(512, 2048, 0), 1), (cores - 1).max(1));
-        assert_eq!(resolve(&cfg(512, 2048, 0), cores + 5), 1);
+        assert_eq!(resolve(&cfg(64, 256, 3)), 3);
+        assert_eq!(resolve(&cfg(64, 256, 0)), 1);
+        assert_eq!(resolve(&cfg(128, 256, 0)), 1, "128² × 256 < 192³");
+        assert_eq!(resolve(&cfg(256, 256, 0)), cores);
+        assert_eq!(resolve(&cfg(512, 2048, 0)), cores);
         // The paper-sized PINN makes a [64, 64] SAC update large.
         let mut piper = cfg(64, 256, 0);
         piper.physics.enabled = true;
         assert_eq!(largest_product(&piper), 256 * 384 * 384);
-        assert_eq!(resolve(&piper, 0), cores);
+        assert_eq!(resolve(&piper), cores);
     }
 }

@@ -15,6 +15,11 @@
 //! wall time from setup to the final checkpoint). The distributed rows also
 //! give the ingest-window rate (first → last transition), the learner idle
 //! fraction (training thread waiting for transitions) and the mean policy lag.
+//!
+//! `--preset FILE` lays a TOML file (as `piper train --preset`) under the
+//! regime's settings; `--threads 1,0` repeats every row with the learner's
+//! matrix-product threads at each value (`net.threads`; 0 = the automatic
+//! choice from the run's actor count, `learner/src/threads.rs`).
 
 use super::load_average;
 use anyhow::{Context, Result, bail};
@@ -41,6 +46,14 @@ pub struct SystemArgs {
     /// Regimes: `collect` (no updates) and/or `train` (the preset's schedule).
     #[arg(long, value_delimiter = ',', default_value = "collect,train")]
     regimes: Vec<String>,
+    /// A TOML preset laid over the zoo preset (as `piper train --preset`),
+    /// under the regime's settings.
+    #[arg(long)]
+    preset: Option<PathBuf>,
+    /// Learner matrix-product threads, one set of rows per value
+    /// (`net.threads`; 0 = automatic).
+    #[arg(long, value_delimiter = ',', default_value = "0")]
+    threads: Vec<usize>,
     /// Leave out the in-process rows.
     #[arg(long)]
     no_inproc: bool,
@@ -57,6 +70,7 @@ struct Row {
     regime: String,
     mode: String,
     actors: usize,
+    threads: usize,
     env_steps: u64,
     updates: u64,
     wall_s: f64,
@@ -70,26 +84,64 @@ struct Row {
     load_after: [f64; 3],
 }
 
-fn preset(dir: &Path, regime: &str, steps: u64) -> Result<PathBuf> {
-    let path = dir.join(format!("{regime}.toml"));
-    let mut text = String::from("[run]\ncheckpoint_every = 0\n");
+/// The run's preset: `base` (if any) with the regime's and the row's
+/// settings set over it.
+fn preset(
+    dir: &Path,
+    base: Option<&Path>,
+    regime: &str,
+    steps: u64,
+    threads: usize,
+) -> Result<PathBuf> {
+    let mut t: toml::Table = match base {
+        Some(b) => {
+            let text =
+                std::fs::read_to_string(b).with_context(|| format!("read {}", b.display()))?;
+            toml::from_str(&text).with_context(|| format!("parse {}", b.display()))?
+        }
+        None => toml::Table::new(),
+    };
+    let mut set = |table: &str, key: &str, v: toml::Value| -> Result<()> {
+        let entry = t
+            .entry(table)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let toml::Value::Table(tab) = entry else {
+            bail!("--preset: `{table}` is not a table");
+        };
+        tab.insert(key.into(), v);
+        Ok(())
+    };
+    set("run", "checkpoint_every", toml::Value::Integer(0))?;
+    set("net", "threads", toml::Value::Integer(threads as i64))?;
     match regime {
-        "collect" => text.push_str(&format!("[off_policy]\nlearning_starts = {}\n", steps + 1)),
+        "collect" => set(
+            "off_policy",
+            "learning_starts",
+            toml::Value::Integer(steps as i64 + 1),
+        )?,
         "train" => {}
         other => bail!("--regimes: unknown regime '{other}' (collect, train)"),
     }
-    std::fs::write(&path, text).with_context(|| format!("write {}", path.display()))?;
+    let path = dir.join(format!("{regime}-{threads}.toml"));
+    std::fs::write(&path, toml::to_string(&t)?)
+        .with_context(|| format!("write {}", path.display()))?;
     Ok(path)
 }
 
-fn one(a: &SystemArgs, dir: &Path, regime: &str, actors: Option<usize>) -> Result<Row> {
+fn one(
+    a: &SystemArgs,
+    dir: &Path,
+    regime: &str,
+    actors: Option<usize>,
+    threads: usize,
+) -> Result<Row> {
     let exe = std::env::current_exe().context("locate the piper executable")?;
     let label = actors.map_or("inproc".to_string(), |n| format!("dist{n}"));
     let out = dir.join(format!("{regime}-{label}"));
     if out.exists() {
         std::fs::remove_dir_all(&out).with_context(|| format!("clear {}", out.display()))?;
     }
-    let preset = preset(dir, regime, a.steps)?;
+    let preset = preset(dir, a.preset.as_deref(), regime, a.steps, threads)?;
     let mut c = Command::new(&exe);
     c.args(["train", "--task", &a.task, "--algo", &a.algo])
         .args(["--steps", &a.steps.to_string()])
@@ -137,6 +189,7 @@ fn one(a: &SystemArgs, dir: &Path, regime: &str, actors: Option<usize>) -> Resul
         }
         .into(),
         actors: actors.unwrap_or(1),
+        threads,
         env_steps,
         updates: s["updates"].as_u64().unwrap_or(0),
         wall_s,
@@ -166,10 +219,11 @@ pub fn run(a: &SystemArgs) -> Result<()> {
             std::thread::available_parallelism().map_or(0, |n| n.get())
         );
         println!(
-            "{:<8} {:<12} {:>6} {:>10} {:>10} {:>8} {:>9} {:>10} {:>7} {:>8}   load before -> after",
+            "{:<8} {:<12} {:>6} {:>7} {:>10} {:>10} {:>8} {:>9} {:>10} {:>7} {:>8}   load before -> after",
             "regime",
             "mode",
             "actors",
+            "threads",
             "steps/s",
             "ingest/s",
             "updates",
@@ -186,16 +240,24 @@ pub fn run(a: &SystemArgs) -> Result<()> {
             modes.push(None);
         }
         modes.extend(a.actors.iter().map(|&n| Some(n)));
-        for m in modes {
-            let r = one(a, &dir, regime, m)?;
+        for (m, &threads) in modes
+            .iter()
+            .flat_map(|m| a.threads.iter().map(move |t| (*m, t)))
+        {
+            let r = one(a, &dir, regime, m, threads)?;
             if a.json {
                 println!("{}", serde_json::to_string(&r)?);
             } else {
                 println!(
-                    "{:<8} {:<12} {:>6} {:>10.0} {:>10} {:>8} {:>9.1} {:>10} {:>7} {:>8}   {:.2} {:.2} {:.2} -> {:.2} {:.2} {:.2}",
+                    "{:<8} {:<12} {:>6} {:>7} {:>10.0} {:>10} {:>8} {:>9.1} {:>10} {:>7} {:>8}   {:.2} {:.2} {:.2} -> {:.2} {:.2} {:.2}",
                     r.regime,
                     r.mode,
                     r.actors,
+                    if r.threads == 0 {
+                        "auto".to_string()
+                    } else {
+                        r.threads.to_string()
+                    },
                     r.env_steps_per_s,
                     opt(r.ingest_steps_per_s, 0),
                     r.updates,

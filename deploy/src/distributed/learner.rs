@@ -104,7 +104,7 @@ pub fn run(args: &LearnerArgs) -> Result<()> {
     };
     // The actors are other processes, stepping while the learner updates:
     // automatic threads leave them their cores (remote ones count too).
-    let threads = piper_learner::threads::init(piper_learner::threads::resolve(&cfg, args.actors));
+    let threads = piper_learner::threads::init(piper_learner::threads::resolve(&cfg));
     tracing::info!(threads, "learner matrix-product threads");
     let mut run = RunLoop::open(cfg, &out, args.resume, args.actors)?;
     let shared = Arc::new(Shared::default());

@@ -27,7 +27,7 @@ use std::sync::mpsc;
 /// Runs `cfg` in this process into `out` (with `resume`: from its checkpoint).
 pub fn train(cfg: TrainConfig, out: &Path, resume: bool) -> Result<Summary> {
     // The actor thread steps one round, then waits for the learner.
-    let threads = piper_learner::threads::init(piper_learner::threads::resolve(&cfg, 0));
+    let threads = piper_learner::threads::init(piper_learner::threads::resolve(&cfg));
     tracing::info!(threads, "learner matrix-product threads");
     let mut run = RunLoop::open(cfg, out, resume, 1)?;
     let mut transport = InProcess::new(&mut run)?;
