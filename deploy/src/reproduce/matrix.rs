@@ -53,6 +53,27 @@ impl Table {
         }
     }
 
+    /// Rows beyond the paper's table, run only when `--algos` names their
+    /// algorithm: Table 3 with SAC+HER, which the paper names for the
+    /// contact tasks but does not tabulate, and whose `reduced` presets are
+    /// the recipe that learns them here without demonstrations (TQC's do
+    /// not yet; docs/results/README.md). The report marks them.
+    pub fn extra_rows(self) -> &'static [(&'static str, Algo)] {
+        match self {
+            Table::Reach => &[],
+            Table::Contact => &[
+                ("FetchPush-v4", Algo::Sac),
+                ("FetchSlide-v4", Algo::Sac),
+                ("FetchPickAndPlace-v4", Algo::Sac),
+            ],
+        }
+    }
+
+    /// Whether (`task`, `algo`) is one of the paper's rows of this table.
+    pub fn in_paper(self, task: &str, algo: Algo) -> bool {
+        self.rows().iter().any(|&(t, a)| t == task && a == algo)
+    }
+
     /// The variants run when `--variants` is not given.
     pub fn default_variants(self) -> &'static [Variant] {
         match self {
@@ -403,14 +424,18 @@ impl Selection {
             .unwrap_or_else(|| table.default_variants().to_vec())
     }
 
-    /// The (task, algorithm) rows of `table`.
+    /// The (task, algorithm) rows of `table`: the paper's rows (all, or
+    /// those of `--algos`), then the [`Table::extra_rows`] `--algos` names.
     pub fn rows(&self, table: Table) -> Vec<(&'static str, Algo)> {
-        table
+        let paper = table
             .rows()
             .iter()
-            .filter(|(_, a)| self.algos.as_ref().is_none_or(|v| v.contains(a)))
-            .copied()
-            .collect()
+            .filter(|(_, a)| self.algos.as_ref().is_none_or(|v| v.contains(a)));
+        let extra = table
+            .extra_rows()
+            .iter()
+            .filter(|(_, a)| self.algos.as_ref().is_some_and(|v| v.contains(a)));
+        paper.chain(extra).copied().collect()
     }
 
     /// The env physics settings of `table`.
@@ -447,7 +472,8 @@ impl Selection {
         if out.is_empty() {
             bail!(
                 "the selection is empty: --algos {:?} names no algorithm of the tables chosen \
-                 (reach: ppo, td3, sac; contact: tqc), or --env-physics none of theirs \
+                 (reach: ppo, td3, sac; contact: tqc, and sac beyond the paper), or \
+                 --env-physics none of theirs \
                  (reach: gymnasium; contact: gymnasium, paper)",
                 self.algos
                     .as_ref()
@@ -463,10 +489,45 @@ mod tests {
     use super::*;
 
     #[test]
+    fn sac_joins_table_3_only_when_asked_and_runs_the_recipe_at_cpu() {
+        let sel = |algos: Option<Vec<Algo>>| Selection {
+            tables: vec![Table::Contact],
+            variants: None,
+            algos,
+            env: None,
+            seeds: vec![42],
+        };
+        let default: Vec<Algo> = sel(None).rows(Table::Contact).iter().map(|r| r.1).collect();
+        assert_eq!(default, vec![Algo::Tqc; 3]);
+        let sac = sel(Some(vec![Algo::Sac])).rows(Table::Contact);
+        assert_eq!(sac.len(), 3);
+        assert!(
+            sac.iter()
+                .all(|&(t, a)| a == Algo::Sac && !Table::Contact.in_paper(t, a))
+        );
+        assert!(Table::Contact.in_paper("FetchPush-v4", Algo::Tqc));
+        let both = sel(Some(vec![Algo::Tqc, Algo::Sac])).rows(Table::Contact);
+        assert_eq!(both.len(), 6);
+        let push = RunSpec {
+            table: Table::Contact,
+            task: "FetchPush-v4".into(),
+            algo: Algo::Sac,
+            variant: Variant::Baseline,
+            env: EnvPhysics::Gymnasium,
+            seed: 42,
+        };
+        let cfg = push.config(Budget::Cpu).expect("resolves");
+        assert_eq!(cfg.off_policy.energy_share, 0.5);
+        assert!(cfg.off_policy.clip_target);
+        assert_eq!(cfg.off_policy.demo_share, 0.0);
+        assert_eq!(cfg.run.steps, 300_000);
+    }
+
+    #[test]
     fn every_budget_resolves_for_every_cell() {
         for budget in [Budget::Smoke, Budget::Cpu, Budget::Paper] {
             for table in [Table::Reach, Table::Contact] {
-                for &(task, algo) in table.rows() {
+                for &(task, algo) in table.rows().iter().chain(table.extra_rows()) {
                     for &env in table.env_physics() {
                         for variant in [
                             Variant::Baseline,

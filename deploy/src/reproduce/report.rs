@@ -107,7 +107,18 @@ fn paper_value(p: &Paper, c: &Cell, metric: &str) -> String {
 fn row_label(c: &Cell) -> String {
     match c.table {
         Table::Reach => format!("{} ({})", c.algo.to_uppercase(), c.task),
-        Table::Contact => format!("{} {}", c.algo.to_uppercase(), c.task),
+        Table::Contact => {
+            let in_paper = c
+                .algo
+                .parse()
+                .is_ok_and(|a| Table::Contact.in_paper(&c.task, a));
+            let mark = if in_paper {
+                ""
+            } else {
+                " (not in the paper's table)"
+            };
+            format!("{} {}{mark}", c.algo.to_uppercase(), c.task)
+        }
     }
 }
 
