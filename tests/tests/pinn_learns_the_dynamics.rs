@@ -21,7 +21,10 @@ const TASK: &str = "FetchReach-v4";
 const OBS: usize = 10;
 const ACT: usize = 4;
 
-fn transitions(episodes: u64) -> Vec<Transition> {
+/// Random-action transitions, and for each whether a joint limit or a
+/// contact acted on the arm during the step (the annotation's
+/// `limit_torque` or `contact_torque` is non-zero).
+fn transitions(episodes: u64) -> (Vec<Transition>, Vec<bool>) {
     let mut env = FetchEnv::new(&EnvConfig {
         task: TASK.parse().expect("task"),
         control: ControlMode::Cartesian,
@@ -36,16 +39,24 @@ fn transitions(episodes: u64) -> Vec<Transition> {
         (x.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     };
     let mut out = Vec::new();
+    let mut stopped = Vec::new();
     for e in 0..episodes {
         let mut obs = env.reset(e, &ResetOverrides::default()).expect("reset");
         for _ in 0..50 {
             let a: Vec<f64> = (0..ACT).map(|_| uniform()).collect();
             let step = env.step(&a).expect("step");
             out.push(record(&obs, &a, &step, env.annotation(), Origin::default()));
+            let ann = env.annotation();
+            stopped.push(
+                ann.limit_torque
+                    .iter()
+                    .chain(&ann.contact_torque)
+                    .any(|x| *x != 0.0),
+            );
             obs = step.obs;
         }
     }
-    out
+    (out, stopped)
 }
 
 /// Inputs standardised with `stats` (mean, sd per observation entry).
@@ -96,7 +107,8 @@ fn residual_rms(physics: &Physics, b: &TensorBatch) -> f32 {
 
 #[test]
 fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
-    let data = transitions(80);
+    let (data, stopped) = transitions(80);
+    let held_stopped = &stopped[stopped.len() - 500..];
     let (train, held) = data.split_at(data.len() - 500);
     let stats: Vec<(f32, f32)> = (0..OBS)
         .map(|k| {
@@ -162,6 +174,29 @@ fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
         }
     }
     let after = residual_rms(&physics, &held_batch);
+    let rows = |want: bool| -> Vec<&Transition> {
+        held.iter()
+            .zip(held_stopped)
+            .filter(|(_, s)| **s == want)
+            .map(|(t, _)| t)
+            .collect()
+    };
+    let (at_limit, free) = (rows(true), rows(false));
+    let rms_of = |ts: &[&Transition]| {
+        if ts.is_empty() {
+            f32::NAN
+        } else {
+            residual_rms(&physics, &batch(ts, &stats))
+        }
+    };
+    println!(
+        "held-out steps with a joint limit or contact acting on the arm: {} (RMS {:.4}); \
+         without: {} (RMS {:.4})",
+        at_limit.len(),
+        rms_of(&at_limit),
+        free.len(),
+        rms_of(&free)
+    );
     println!(
         "held-out torque-scaled residual RMS: untrained Φ {before:.3}, trained Φ {after:.4}; \
          annotation closure with q̈_obs {closure:.4} ({} train / {} held-out steps)",
@@ -175,5 +210,8 @@ fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
     // 5 % of steps where random actions whip the arm hold half of the
     // squared residual. 9500 steps of data and 10 000 PINN steps: median
     // 0.089, RMS 0.26. The PINN learns most of the dynamics but not to closure.
+    // Measured 2026-12-23 after the rapier patch: 0.262 in all; the 45 of 500
+    // held-out steps where a joint limit or a contact acts on the arm 0.60,
+    // the other 455 0.198 (a SiLU Φ: 0.244 in all).
     assert!(after < 0.35, "trained PINN leaves {after}");
 }
