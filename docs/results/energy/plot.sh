@@ -18,5 +18,5 @@ target/release/piper plot \
   --title "FetchPickAndPlace-v4, SAC+HER, no demonstrations, seed 42" \
   --subtitle "sac-reduced; 100 eval episodes / 20k steps; envs of ace1780 and 894c477 (2026-12-23)" \
   --series "env of ace1780=docs/results/energy/FetchPickAndPlace-v4-sac-utd1-energy-42.partial.metrics.csv" \
-  --series "env of 894c477 (to 460k)=docs/results/energy/FetchPickAndPlace-v4-sac-reduced-42.partial.metrics.csv" \
+  --series "env of 894c477=docs/results/energy/FetchPickAndPlace-v4-sac-reduced-42.metrics.csv" \
   --out docs/results/energy/pick-sac-envs
