@@ -19,7 +19,7 @@
 //! `--preset FILE` lays a TOML file (as `piper train --preset`) under the
 //! regime's settings; `--threads 1,0` repeats every row with the learner's
 //! matrix-product threads at each value (`net.threads`; 0 = the automatic
-//! choice from the run's actor count, `learner/src/threads.rs`).
+//! choice, `learner/src/threads.rs`).
 
 use super::load_average;
 use anyhow::{Context, Result, bail};

@@ -102,8 +102,8 @@ pub fn run(args: &LearnerArgs) -> Result<()> {
             .map(Path::to_path_buf)
             .unwrap_or_default(),
     };
-    // The actors are other processes, stepping while the learner updates:
-    // automatic threads leave them their cores (remote ones count too).
+    // Automatic threads take every core for large updates: actors paced by
+    // such an update wait most of the time (`threads::resolve`).
     let threads = piper_learner::threads::init(piper_learner::threads::resolve(&cfg));
     tracing::info!(threads, "learner matrix-product threads");
     let mut run = RunLoop::open(cfg, &out, args.resume, args.actors)?;
