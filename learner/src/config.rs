@@ -5,6 +5,7 @@
 //! Defaults are rl-baselines3-zoo's FetchReach SAC+HER values; presets
 //! override per task × algorithm.
 
+use crate::algo::crossq::CrossqConfig;
 use crate::algo::ppo::PpoConfig;
 use crate::algo::sac::SacConfig;
 use crate::algo::td3::Td3Config;
@@ -18,7 +19,7 @@ pub use piper_protocol::weights::Algo;
 /// The per-update values an algorithm reports (the metrics columns).
 pub fn loss_names(algo: Algo) -> &'static [&'static str] {
     match algo {
-        Algo::Sac | Algo::Tqc => &[
+        Algo::Sac | Algo::Tqc | Algo::Crossq => &[
             "critic_loss",
             "actor_loss",
             "alpha",
@@ -191,6 +192,8 @@ pub struct TrainConfig {
     pub tqc: TqcConfig,
     /// `[ppo]`.
     pub ppo: PpoConfig,
+    /// `[crossq]`.
+    pub crossq: CrossqConfig,
     /// `[physics]`: PIPER.
     pub physics: PhysicsConfig,
 }

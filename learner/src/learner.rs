@@ -9,6 +9,7 @@
 //! current policy version; transitions of older versions are dropped and
 //! counted.
 
+use crate::algo::crossq::Crossq;
 use crate::algo::ppo::Ppo;
 use crate::algo::sac::Sac;
 use crate::algo::td3::Td3;
@@ -24,7 +25,7 @@ use crate::physics::data::physics_batch;
 use crate::physics::{Physics, TaskKind};
 use crate::replay::{Batch, Replay, ReplayConfig, RewardFn};
 use burn::prelude::*;
-use piper_protocol::policy::{PolicyKind, PolicySpec, policy_input};
+use piper_protocol::policy::{PolicySpec, policy_input};
 use piper_protocol::transition::{GOAL, Transition, TransitionError};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -120,6 +121,7 @@ impl Learner {
                 Algo::Td3 => Agent::Off(Box::new(Td3::new(common, &cfg.td3, &device))),
                 Algo::Tqc => Agent::Off(Box::new(Tqc::new(common, &cfg.tqc, &device))),
                 Algo::Ppo => Agent::Ppo(Box::new(Ppo::new(common, &cfg.ppo, &device))),
+                Algo::Crossq => Agent::Off(Box::new(Crossq::new(common, &cfg.crossq, &device))),
             };
             let physics = cfg.physics.enabled.then(|| {
                 // The default cadence from the cost model (explicit values kept).
@@ -413,11 +415,7 @@ impl Learner {
 
     /// The policy's shape.
     pub fn policy_spec(&self) -> PolicySpec {
-        let kind = match self.cfg.run.algo {
-            Algo::Sac | Algo::Tqc => PolicyKind::SquashedGaussian,
-            Algo::Td3 => PolicyKind::Deterministic,
-            Algo::Ppo => PolicyKind::Gaussian,
-        };
+        let kind = self.cfg.run.algo.policy_kind();
         let n = self.input_norm();
         PolicySpec {
             kind,

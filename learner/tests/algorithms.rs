@@ -181,7 +181,7 @@ fn learner_on(algo: Algo, device: ComputeDevice) -> Learner {
 
 #[test]
 fn every_algorithm_updates_finitely_and_resumes_exactly() {
-    for algo in [Algo::Sac, Algo::Td3, Algo::Tqc, Algo::Ppo] {
+    for algo in Algo::ALL {
         let mut l = learner(algo);
         let w0 = l.policy_weights();
         for t in episodes(4, 0) {
@@ -242,7 +242,7 @@ fn the_gpu_backend_continues_a_cpu_checkpoint_alike() {
         eprintln!("skipped: {e}");
         return;
     }
-    for algo in [Algo::Sac, Algo::Td3, Algo::Tqc, Algo::Ppo] {
+    for algo in Algo::ALL {
         let mut cpu = learner(algo);
         for t in episodes(4, 0) {
             cpu.ingest(&t).expect("valid");

@@ -381,7 +381,7 @@ fn episodes() -> Vec<Transition> {
 
 #[test]
 fn lambda_zero_is_the_baseline_bit_for_bit_and_lambda_changes_it() {
-    for algo in [Algo::Sac, Algo::Td3, Algo::Tqc, Algo::Ppo] {
+    for algo in Algo::ALL {
         let mut base = learner(algo, None);
         let mut zero = learner(algo, Some(0.0));
         let mut on = learner(algo, Some(0.5));

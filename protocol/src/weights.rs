@@ -27,7 +27,7 @@ pub const MAX_HIDDEN_WIDTH: u32 = 4096;
 pub const MAX_PARAM_COUNT: u64 = 1 << 26;
 
 /// The training algorithm: what a run's configuration names (`sac`, `td3`,
-/// `tqc`, `ppo`) and what produced a weights message (wire code of
+/// `tqc`, `ppo`, `crossq`) and what produced a weights message (wire code of
 /// [`WeightsHeader::algo`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -41,9 +41,14 @@ pub enum Algo {
     Tqc = 3,
     /// Proximal policy optimisation.
     Ppo = 4,
+    /// SAC with batch-normalised critics and no target networks (CrossQ).
+    Crossq = 5,
 }
 
 impl Algo {
+    /// Every algorithm, in wire-code order.
+    pub const ALL: [Algo; 5] = [Algo::Sac, Algo::Td3, Algo::Tqc, Algo::Ppo, Algo::Crossq];
+
     /// From the wire code.
     pub fn from_code(code: u32) -> Option<Algo> {
         match code {
@@ -51,7 +56,17 @@ impl Algo {
             2 => Some(Algo::Td3),
             3 => Some(Algo::Tqc),
             4 => Some(Algo::Ppo),
+            5 => Some(Algo::Crossq),
             _ => None,
+        }
+    }
+
+    /// The kind of policy the algorithm trains and the actors run.
+    pub fn policy_kind(self) -> PolicyKind {
+        match self {
+            Algo::Sac | Algo::Tqc | Algo::Crossq => PolicyKind::SquashedGaussian,
+            Algo::Td3 => PolicyKind::Deterministic,
+            Algo::Ppo => PolicyKind::Gaussian,
         }
     }
 
@@ -67,6 +82,7 @@ impl Algo {
             Algo::Td3 => "td3",
             Algo::Tqc => "tqc",
             Algo::Ppo => "ppo",
+            Algo::Crossq => "crossq",
         }
     }
 }
@@ -85,7 +101,10 @@ impl std::str::FromStr for Algo {
             "td3" => Ok(Algo::Td3),
             "tqc" => Ok(Algo::Tqc),
             "ppo" => Ok(Algo::Ppo),
-            other => Err(format!("unknown algorithm '{other}' (sac, td3, tqc, ppo)")),
+            "crossq" => Ok(Algo::Crossq),
+            other => Err(format!(
+                "unknown algorithm '{other}' (sac, td3, tqc, ppo, crossq)"
+            )),
         }
     }
 }

@@ -39,10 +39,10 @@ pub mod relay;
 
 use anyhow::{Context, Result, anyhow, bail};
 use piper_actor::env::fetch::{EnvConfig, FetchEnv};
-use piper_learner::config::{Algo, TrainConfig};
+use piper_learner::config::TrainConfig;
 use piper_learner::learner::EnvDims;
 use piper_protocol::ipc::IpcConfig;
-use piper_protocol::policy::{PolicyKind, PolicySpec};
+use piper_protocol::policy::PolicySpec;
 use piper_protocol::service::{MAX_RUN_NAME, validate_run_name};
 use piper_protocol::transition::GOAL;
 use std::path::Path;
@@ -98,13 +98,8 @@ pub fn env_dims(env: &EnvConfig) -> Result<EnvDims> {
 /// [`piper_learner::learner::Learner::policy_spec`] (tested), computed
 /// without building networks.
 pub fn policy_spec(cfg: &TrainConfig, dims: EnvDims) -> PolicySpec {
-    let kind = match cfg.run.algo {
-        Algo::Sac | Algo::Tqc => PolicyKind::SquashedGaussian,
-        Algo::Td3 => PolicyKind::Deterministic,
-        Algo::Ppo => PolicyKind::Gaussian,
-    };
     PolicySpec {
-        kind,
+        kind: cfg.run.algo.policy_kind(),
         input_dim: dims.obs_dim + GOAL,
         hidden: cfg.net.actor_hidden.clone(),
         action_dim: dims.action_dim,
@@ -158,10 +153,11 @@ pub fn seconds(name: &str, s: f64) -> Result<Duration> {
 mod tests {
     use super::*;
     use crate::train::run_loop::{env_config, new_learner};
+    use piper_learner::config::Algo;
 
     #[test]
     fn policy_spec_matches_the_learners() {
-        for algo in [Algo::Sac, Algo::Td3, Algo::Tqc, Algo::Ppo] {
+        for algo in Algo::ALL {
             for normalize in [true, false] {
                 let mut cfg = TrainConfig::default();
                 cfg.run.algo = algo;

@@ -22,7 +22,7 @@ pub struct Args {
     /// FetchSlide-v4, FetchPickAndPlace-v4 (and their Dense variants).
     #[arg(long, default_value = "FetchReach-v4")]
     pub task: String,
-    /// Algorithm: sac, td3, tqc, ppo.
+    /// Algorithm: sac, td3, tqc, ppo, crossq (SAC with batch-normalised critics, no target network).
     #[arg(long, default_value = "sac")]
     pub algo: Algo,
     /// Seed of networks, noise and episodes.

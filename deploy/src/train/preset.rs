@@ -99,7 +99,7 @@ mod tests {
             "FetchSlide-v4",
             "FetchPickAndPlace-v4",
         ] {
-            for algo in [Algo::Sac, Algo::Td3, Algo::Tqc, Algo::Ppo] {
+            for algo in Algo::ALL {
                 for preset in ["zoo", "reduced"] {
                     let c = resolve(task, algo, preset).expect("parses");
                     assert_eq!(c.run.algo, algo);

@@ -1,11 +1,12 @@
 //! The RL algorithms, one file each, with their equations beside the code.
 //!
-//! Off-policy ([`sac`], [`td3`], [`tqc`]) implement [`OffPolicy`]: one
+//! Off-policy ([`sac`], [`td3`], [`tqc`], [`crossq`]) implement [`OffPolicy`]: one
 //! gradient update from a replay batch. [`ppo`] is on-policy and has its own
 //! rollout interface. Every actor loss takes an optional [`ActorPenalty`],
 //! the hook through which PIPER's physics penalty enters; `None` is exactly
 //! the baseline algorithm.
 
+pub mod crossq;
 pub mod entropy;
 pub mod ppo;
 pub mod sac;
@@ -223,11 +224,7 @@ impl Nets {
         out: &mut Losses,
         lr: f64,
     ) {
-        out.push("actor_loss", scalar(rl_loss.clone().inner()));
-        let loss = match penalty.and_then(|p| p.penalty(batch, a_pi, out)) {
-            Some(p) => rl_loss + p,
-            None => rl_loss,
-        };
+        let loss = with_penalty(rl_loss, batch, a_pi, penalty, out);
         self.step_actor(loss, lr);
     }
 
@@ -256,9 +253,34 @@ impl Nets {
     }
 }
 
+/// The actor loss of every off-policy algorithm: records the RL loss as
+/// `actor_loss` and adds the penalty evaluated at the policy's action `a_pi`
+/// (if any).
+pub fn with_penalty(
+    rl_loss: Tensor<1>,
+    batch: &TensorBatch,
+    a_pi: Tensor<2>,
+    penalty: Option<&dyn ActorPenalty>,
+    out: &mut Losses,
+) -> Tensor<1> {
+    out.push("actor_loss", scalar(rl_loss.clone().inner()));
+    match penalty.and_then(|p| p.penalty(batch, a_pi, out)) {
+        Some(p) => rl_loss + p,
+        None => rl_loss,
+    }
+}
+
 /// Adam with PyTorch's ε = 1e-8 (burn's default is 1e-5).
 pub fn adam() -> ModuleOptimizer {
-    AdamConfig::new().with_epsilon(1e-8).init()
+    adam_beta1(0.9)
+}
+
+/// [`adam`] with first-moment rate β₁ (CrossQ uses 0.5).
+pub fn adam_beta1(beta_1: f32) -> ModuleOptimizer {
+    AdamConfig::new()
+        .with_epsilon(1e-8)
+        .with_beta_1(beta_1)
+        .init()
 }
 
 /// Saves `module` to `dir/name.bpk`.
@@ -285,10 +307,20 @@ pub fn save_optim(opt: &ModuleOptimizer, dir: &Path, name: &str) -> Result<(), C
         .map_err(|e| CheckpointError::new(&path, format!("{e:?}")))
 }
 
-/// Loads an optimizer's state from `dir/name.opt.bpk`.
+/// Loads an [`adam`] optimizer's state from `dir/name.opt.bpk`.
 pub fn load_optim(dir: &Path, name: &str) -> Result<ModuleOptimizer, CheckpointError> {
+    load_optim_as(adam(), dir, name)
+}
+
+/// Loads the state of `fresh` (an optimizer of the saved one's
+/// configuration) from `dir/name.opt.bpk`.
+pub fn load_optim_as(
+    fresh: ModuleOptimizer,
+    dir: &Path,
+    name: &str,
+) -> Result<ModuleOptimizer, CheckpointError> {
     let path = dir.join(format!("{name}.opt.bpk"));
-    adam()
+    fresh
         .load(&path)
         .map_err(|e| CheckpointError::new(&path, format!("{e:?}")))
 }

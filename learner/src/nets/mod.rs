@@ -1,5 +1,6 @@
 //! burn networks and parameter utilities.
 
+pub mod bn_critic;
 pub mod critic;
 pub mod mlp;
 pub mod params;

@@ -61,6 +61,7 @@ pub fn agent_update(cfg: &TrainConfig, input: usize, action: usize) -> f64 {
         Algo::Td3 => (action, cfg.td3.n_critics, 1),
         Algo::Tqc => (2 * action, cfg.tqc.n_critics, cfg.tqc.n_quantiles),
         Algo::Ppo => (2 * action, 1, 1),
+        Algo::Crossq => (2 * action, cfg.crossq.n_critics, 1),
     };
     let actor = mlp_forward(b, &widths(input, &net.actor_hidden, actor_out));
     let critic = mlp_forward(b, &widths(input + action, &net.critic_hidden, critic_out));
@@ -71,6 +72,12 @@ pub fn agent_update(cfg: &TrainConfig, input: usize, action: usize) -> f64 {
             // policy_delay updates: actor (3) through the first critic (3)
             let d = cfg.td3.policy_delay.max(1) as f64;
             n * 4.0 * critic + actor + (3.0 * actor + 3.0 * critic) / d
+        }
+        Algo::Crossq => {
+            // next action (1); critics: train on the joint batch (2 · 3);
+            // every policy_delay updates: actor (3) through every critic (3)
+            let d = cfg.crossq.policy_delay.max(1) as f64;
+            n * 6.0 * critic + actor + (3.0 * actor + 3.0 * n * critic) / d
         }
         // actor: loss (3) + next action (1); critics: train (3) + target
         // (1) + the actor loss through every critic (3)
