@@ -25,7 +25,7 @@ use std::time::Instant;
 pub struct UpdatesArgs {
     /// Configurations: sac64 (FetchReach, [64,64], batch 256), sac256
     /// ([256,256], batch 256), tqc (FetchPush zoo: [512,512,512], batch 2048,
-    /// 2 critics x 25 quantiles), td3_64, tqc_reduced (the FetchPush reduced preset).
+    /// 2 critics x 25 quantiles), td3_64, tqc_reduced (the FetchPush reduced preset), sac_reduced (the FetchPush SAC recipe) and crossq_reduced (CrossQ at its widths and batch).
     #[arg(long, value_delimiter = ',', default_value = "sac64,sac256,tqc")]
     configs: Vec<String>,
     /// Timed updates per repeat (default: 300, 30 for tqc).
@@ -105,7 +105,19 @@ fn setup(name: &str) -> Result<(TrainConfig, EnvDims)> {
                 push,
             )
         }
-        other => bail!("unknown config '{other}' (sac64, sac256, td3_64, tqc, tqc_reduced)"),
+        "sac_reduced" | "crossq_reduced" => {
+            // The FetchPush SAC recipe's widths and batch; CrossQ with the same.
+            let p = crate::train::preset::resolve("FetchPush-v4", Algo::Sac, "reduced")?;
+            let algo = if name == "sac_reduced" {
+                Algo::Sac
+            } else {
+                Algo::Crossq
+            };
+            (algo, p.net.critic_hidden, p.off_policy.batch_size, push)
+        }
+        other => bail!(
+            "unknown config '{other}' (sac64, sac256, td3_64, tqc, tqc_reduced, sac_reduced, crossq_reduced)"
+        ),
     };
     cfg.run.algo = algo;
     cfg.net.actor_hidden = hidden.clone();
