@@ -209,7 +209,7 @@ impl Env {
 #[pyclass(module = "piper_rl._native")]
 pub struct VecEnv {
     envs: Vec<FetchEnv>,
-    threads: usize,
+    pool: rayon::ThreadPool,
 }
 
 /// The batched results of a [`VecEnv`] step.
@@ -247,40 +247,25 @@ impl Batch {
     }
 }
 
-/// Runs `f(index, env)` for every environment, over up to `threads` threads.
+/// Runs `f(index, env)` for every environment on `pool` (inline with one
+/// thread). The pool's threads live as long as the vector env, and they
+/// take environments one at a time, so a slow step (a contact) holds back
+/// only its own thread's next environment, not a fixed share of them.
 fn for_each_env<T: Send>(
     envs: &mut [FetchEnv],
-    threads: usize,
+    pool: &rayon::ThreadPool,
     f: impl Fn(usize, &mut FetchEnv) -> Result<T, EnvError> + Sync,
 ) -> Result<Vec<T>, EnvError> {
-    let n = envs.len();
-    let threads = threads.clamp(1, n.max(1));
-    if threads == 1 {
+    use rayon::prelude::*;
+    if pool.current_num_threads() <= 1 {
         return envs.iter_mut().enumerate().map(|(i, e)| f(i, e)).collect();
     }
-    let chunk = n.div_ceil(threads);
-    let f = &f;
-    std::thread::scope(|s| {
-        let handles: Vec<_> = envs
-            .chunks_mut(chunk)
+    pool.install(|| {
+        envs.par_iter_mut()
+            .with_max_len(1)
             .enumerate()
-            .map(|(c, part)| {
-                s.spawn(move || {
-                    part.iter_mut()
-                        .enumerate()
-                        .map(|(k, e)| f(c * chunk + k, e))
-                        .collect::<Result<Vec<T>, EnvError>>()
-                })
-            })
-            .collect();
-        let mut out = Vec::with_capacity(n);
-        for h in handles {
-            let part = h
-                .join()
-                .map_err(|_| EnvError::Input("an environment thread panicked".into()))??;
-            out.extend(part);
-        }
-        Ok(out)
+            .map(|(i, e)| f(i, e))
+            .collect()
     })
 }
 
@@ -307,10 +292,13 @@ impl VecEnv {
             .collect::<Result<Vec<_>, _>>()
             .map_err(env_error)?;
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-        Ok(VecEnv {
-            envs,
-            threads: threads.unwrap_or(cores).max(1),
-        })
+        let threads = threads.unwrap_or(cores).clamp(1, n);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("piper-vec-env-{i}"))
+            .build()
+            .map_err(|e| PyRuntimeError::new_err(format!("VecEnv: {threads} threads: {e}")))?;
+        Ok(VecEnv { envs, pool })
     }
 
     /// Number of environments.
@@ -335,11 +323,10 @@ impl VecEnv {
                 seeds.len()
             )));
         }
-        let threads = self.threads;
-        let envs = &mut self.envs;
+        let (envs, pool) = (&mut self.envs, &self.pool);
         let obs = py
             .detach(|| {
-                for_each_env(envs, threads, |i, e| {
+                for_each_env(envs, pool, |i, e| {
                     if mask.as_ref().is_none_or(|m| m[i]) {
                         e.reset(seeds[i], &ResetOverrides::default())
                     } else {
@@ -402,11 +389,10 @@ impl VecEnv {
         if mask.as_ref().is_some_and(|m| m.len() != n) {
             return Err(value_error(format!("step: expected {n} mask entries")));
         }
-        let threads = self.threads;
-        let envs = &mut self.envs;
+        let (envs, pool) = (&mut self.envs, &self.pool);
         let steps = py
             .detach(|| {
-                for_each_env(envs, threads, |i, e| {
+                for_each_env(envs, pool, |i, e| {
                     if mask.as_ref().is_none_or(|m| m[i]) {
                         e.step(&flat[i * dim..(i + 1) * dim]).map(Some)
                     } else {
