@@ -200,3 +200,41 @@ fn sigterm_checkpoints_an_in_process_run() {
     assert_eq!(summary["env_steps"].as_u64(), Some(at + 100));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// CrossQ learns FetchReach: within 4000 steps its best evaluation (50
+/// episodes every 1000 steps) reaches 90 % success (seed 0 reached 95 % at
+/// 3000 steps in the README's run; this is seed 1, a run it was not tuned on).
+#[test]
+fn crossq_learns_fetch_reach_in_4000_steps() {
+    let out = tmp("crossq-reach");
+    let o = Command::new(env!("CARGO_BIN_EXE_piper"))
+        .args([
+            "train",
+            "--inproc",
+            "--task",
+            "FetchReach-v4",
+            "--algo",
+            "crossq",
+            "--seed",
+            "1",
+            "--steps",
+            "4000",
+            "--eval-every",
+            "1000",
+            "--eval-episodes",
+            "50",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .expect("run piper train");
+    ok(&o);
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("summary.json")).expect("summary.json"),
+    )
+    .expect("summary is JSON");
+    let best = summary["best_success"].as_f64().expect("best_success");
+    eprintln!("CrossQ FetchReach seed 1, 4000 steps: best success {best}");
+    assert!(best >= 0.9, "best success {best}: {summary}");
+    let _ = std::fs::remove_dir_all(&out);
+}
