@@ -78,7 +78,8 @@ fn normalize<const D: usize>(
     let (mean, var) = match stats {
         Stats::Batch { momentum } => {
             let mean = h.clone().mean_dim(dim);
-            let var = (h.clone() - mean.clone()).square().mean_dim(dim);
+            // E[h²] − μ²: one pass fewer over the batch than E[(h − μ)²].
+            let var = (h.clone().square().mean_dim(dim) - mean.clone().square()).clamp_min(0.0);
             let fold = |state: &RunningState<Tensor<D>>, batch: &Tensor<D>| {
                 let old = state.value_sync();
                 let new =
@@ -99,7 +100,11 @@ fn normalize<const D: usize>(
             )
         }
     };
-    (h - mean) / var.add_scalar(EPS).sqrt() * gamma + beta
+    // γ (h − μ)/√(σ² + ε) + β as h·s + (β − μ s), s = γ/√(σ² + ε): the
+    // per-feature factors are computed once, and the batch sees two operations.
+    let scale = gamma / var.add_scalar(EPS).sqrt();
+    let shift = beta - mean * scale.clone();
+    h * scale + shift
 }
 
 impl BnCritics {
