@@ -298,6 +298,9 @@ impl TrainConfig {
             ("sac.n_critics", self.sac.n_critics),
             ("td3.n_critics", self.td3.n_critics),
             ("tqc.n_critics", self.tqc.n_critics),
+            ("crossq.n_critics", self.crossq.n_critics),
+            ("crossq.n_quantiles", self.crossq.n_quantiles),
+            ("crossq.policy_delay", self.crossq.policy_delay),
         ] {
             if n == 0 {
                 return bad(field, "must be at least 1");
@@ -308,6 +311,17 @@ impl TrainConfig {
                 "tqc.top_quantiles_to_drop_per_net",
                 "must be below tqc.n_quantiles",
             );
+        }
+        if self.crossq.n_quantiles > 1
+            && self.crossq.top_quantiles_to_drop_per_net >= self.crossq.n_quantiles
+        {
+            return bad(
+                "crossq.top_quantiles_to_drop_per_net",
+                "must be below crossq.n_quantiles",
+            );
+        }
+        if !(0.0..=1.0).contains(&self.crossq.bn_momentum) {
+            return bad("crossq.bn_momentum", "must be in [0, 1]");
         }
         if self.ppo.n_steps == 0 || self.ppo.batch_size == 0 {
             return bad("ppo.n_steps", "n_steps and batch_size must be at least 1");

@@ -158,7 +158,13 @@ fn learner(algo: Algo) -> Learner {
 }
 
 fn learner_on(algo: Algo, device: ComputeDevice) -> Learner {
+    learner_with(algo, device, 1)
+}
+
+/// The test learner; `crossq_quantiles` > 1 gives CrossQ TQC's critics.
+fn learner_with(algo: Algo, device: ComputeDevice, crossq_quantiles: usize) -> Learner {
     let mut cfg = TrainConfig::default();
+    cfg.crossq.n_quantiles = crossq_quantiles;
     cfg.net.device = device;
     cfg.run.algo = algo;
     cfg.run.seed = 11;
@@ -181,7 +187,10 @@ fn learner_on(algo: Algo, device: ComputeDevice) -> Learner {
 
 #[test]
 fn every_algorithm_updates_finitely_and_resumes_exactly() {
-    for algo in Algo::ALL {
+    // Every algorithm, and CrossQ with TQC's quantile critics.
+    let cases = Algo::ALL.iter().map(|&a| (a, 1)).chain([(Algo::Crossq, 5)]);
+    for (algo, quantiles) in cases {
+        let learner = |algo| learner_with(algo, ComputeDevice::Cpu, quantiles);
         let mut l = learner(algo);
         let w0 = l.policy_weights();
         for t in episodes(4, 0) {
@@ -194,7 +203,10 @@ fn every_algorithm_updates_finitely_and_resumes_exactly() {
         assert!(w1.iter().all(|v| v.is_finite()), "{algo}: finite");
 
         // Checkpoint, continue both copies by the same data: bit-identical.
-        let dir = std::env::temp_dir().join(format!("piper-ckpt-{algo}-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!(
+            "piper-ckpt-{algo}-{quantiles}-{}",
+            std::process::id()
+        ));
         l.save(&dir).expect("save");
         let mut back = learner(algo);
         back.load(&dir).expect("load");

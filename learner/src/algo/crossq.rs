@@ -21,12 +21,19 @@
 //!    critics in evaluation mode (running statistics), one Adam step (β₁ =
 //!    0.5).
 //!
+//! With `n_quantiles = M > 1` the critics are TQC's ([`super::tqc`]):
+//! M quantiles each, the target in 3 is the pooled next-state quantiles
+//! truncated by the `top_quantiles_to_drop_per_net` largest of each critic,
+//! the loss in 4 the quantile Huber loss, and the actor in 5 maximises the
+//! mean of all quantiles — TQC trained the CrossQ way.
+//!
 //! Left out: the paper's critic widths (2048) — the width is `net.critic_hidden`
 //! as for every algorithm; batch normalisation in the actor (the actors run
 //! the shared policy MLP, `piper_protocol::policy`); batch renormalisation
 //! (SBX's later default).
 
 use super::entropy::{Entropy, target_entropy};
+use super::tqc::{quantile_huber_loss, truncated_pool};
 use super::{
     ActorPenalty, CheckpointError, Common, Losses, OffPolicy, adam_beta1, load_module,
     load_optim_as, save_module, save_optim, scalar, with_penalty,
@@ -61,6 +68,12 @@ pub struct CrossqConfig {
     pub bn_momentum: f64,
     /// Adam's β₁ for actor and critics.
     pub adam_beta1: f32,
+    /// Quantiles per critic: 1 = SAC's scalar critics and their minimum,
+    /// M > 1 = TQC's distributional critics.
+    pub n_quantiles: usize,
+    /// With `n_quantiles > 1`: the largest quantiles of each critic dropped
+    /// from the target (TQC's d).
+    pub top_quantiles_to_drop_per_net: usize,
 }
 
 impl Default for CrossqConfig {
@@ -73,6 +86,8 @@ impl Default for CrossqConfig {
             policy_delay: 3,
             bn_momentum: 0.01,
             adam_beta1: 0.5,
+            n_quantiles: 1,
+            top_quantiles_to_drop_per_net: 2,
         }
     }
 }
@@ -103,7 +118,7 @@ impl Crossq {
             common.input_dim,
             common.action_dim,
             &common.critic_hidden,
-            1,
+            cfg.n_quantiles.max(1),
             &ad,
         );
         // burn initialises lazily, at first use: touch everything now, in order.
@@ -156,17 +171,30 @@ impl OffPolicy for Crossq {
         let q_now = q.clone().narrow(1, 0, b);
         let [n, _, m] = q.dims();
         // 3. the target from the second half
-        let q_next = q.narrow(1, b, b).detach().min_dim(0).reshape([b, m]);
-        let y = self.common.td_target(
-            batch.reward.clone(),
-            batch.not_done.clone(),
-            q_next - logp_next.mul_scalar(alpha),
-        );
-        // 4. critic: ½ Σ_k E[(Q_k − y)²]
-        let critic_loss = (q_now - y.detach().unsqueeze::<3>())
-            .square()
-            .mean()
-            .mul_scalar(0.5 * n as f64);
+        let q_next = q.narrow(1, b, b).detach();
+        let v_next = if m == 1 {
+            q_next.min_dim(0).reshape([b, 1])
+        } else {
+            let pooled = q_next.swap_dims(0, 1).reshape([b, n * m]);
+            truncated_pool(pooled, n, self.cfg.top_quantiles_to_drop_per_net)
+        };
+        let y = self
+            .common
+            .td_target(
+                batch.reward.clone(),
+                batch.not_done.clone(),
+                v_next - logp_next.mul_scalar(alpha),
+            )
+            .detach();
+        // 4. critic: ½ Σ_k E[(Q_k − y)²], or the quantile Huber loss
+        let critic_loss = if m == 1 {
+            (q_now - y.unsqueeze::<3>())
+                .square()
+                .mean()
+                .mul_scalar(0.5 * n as f64)
+        } else {
+            quantile_huber_loss(q_now, y)
+        };
         out.push("critic_loss", scalar(critic_loss.clone().inner()));
         let g = GradientsParams::from_grads(critic_loss.backward(), &self.critic);
         self.critic = self.critic_opt.step(lr, self.critic.clone(), g);
@@ -180,10 +208,16 @@ impl OffPolicy for Crossq {
                 .actor
                 .sample_squashed(batch.x.clone(), normal(rng, b, a_dim, &device));
             let alpha_loss = self.entropy.update(logp.clone().inner());
-            let q_pi = self
+            let q = self
                 .critic
                 .valid()
-                .min(batch.x.clone(), a_pi.clone(), Stats::Running);
+                .forward(batch.x.clone(), a_pi.clone(), Stats::Running);
+            let q_pi = if m == 1 {
+                q.min_dim(0).reshape([b, 1])
+            } else {
+                // the mean of every critic's quantiles
+                q.mean_dim(0).mean_dim(2).reshape([b, 1])
+            };
             let rl_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
             let loss = with_penalty(rl_loss, batch, a_pi, penalty, &mut out);
             let g = GradientsParams::from_grads(loss.backward(), &self.actor);

@@ -196,13 +196,6 @@ impl BnCritics {
         }
         h
     }
-
-    /// Element-wise minimum over the critics, `[B, outputs]`.
-    pub fn min(&self, x: Tensor<2>, a: Tensor<2>, stats: Stats) -> Tensor<2> {
-        let q = self.forward(x, a, stats);
-        let [_, b, m] = q.dims();
-        q.min_dim(0).reshape([b, m])
-    }
 }
 
 #[cfg(test)]

@@ -61,7 +61,11 @@ pub fn agent_update(cfg: &TrainConfig, input: usize, action: usize) -> f64 {
         Algo::Td3 => (action, cfg.td3.n_critics, 1),
         Algo::Tqc => (2 * action, cfg.tqc.n_critics, cfg.tqc.n_quantiles),
         Algo::Ppo => (2 * action, 1, 1),
-        Algo::Crossq => (2 * action, cfg.crossq.n_critics, 1),
+        Algo::Crossq => (
+            2 * action,
+            cfg.crossq.n_critics,
+            cfg.crossq.n_quantiles.max(1),
+        ),
     };
     let actor = mlp_forward(b, &widths(input, &net.actor_hidden, actor_out));
     let critic = mlp_forward(b, &widths(input + action, &net.critic_hidden, critic_out));
