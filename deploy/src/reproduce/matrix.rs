@@ -57,7 +57,9 @@ impl Table {
     /// algorithm: Table 3 with SAC+HER, which the paper names for the
     /// contact tasks but does not tabulate, and whose `reduced` presets are
     /// the recipe that learns them here without demonstrations (TQC's do
-    /// not yet; docs/results/README.md). The report marks them.
+    /// not yet; docs/results/README.md), and with CrossQ+HER (SAC with
+    /// batch-normalised critics and no target networks), which learns
+    /// FetchPush fastest here. The report marks them.
     pub fn extra_rows(self) -> &'static [(&'static str, Algo)] {
         match self {
             Table::Reach => &[],
@@ -65,6 +67,9 @@ impl Table {
                 ("FetchPush-v4", Algo::Sac),
                 ("FetchSlide-v4", Algo::Sac),
                 ("FetchPickAndPlace-v4", Algo::Sac),
+                ("FetchPush-v4", Algo::Crossq),
+                ("FetchSlide-v4", Algo::Crossq),
+                ("FetchPickAndPlace-v4", Algo::Crossq),
             ],
         }
     }
@@ -508,6 +513,9 @@ mod tests {
         assert!(Table::Contact.in_paper("FetchPush-v4", Algo::Tqc));
         let both = sel(Some(vec![Algo::Tqc, Algo::Sac])).rows(Table::Contact);
         assert_eq!(both.len(), 6);
+        let crossq = sel(Some(vec![Algo::Crossq])).rows(Table::Contact);
+        assert_eq!(crossq.len(), 3);
+        assert!(crossq.iter().all(|&(_, a)| a == Algo::Crossq));
         let push = RunSpec {
             table: Table::Contact,
             task: "FetchPush-v4".into(),

@@ -40,7 +40,8 @@ pub struct Args {
     /// baseline,piper).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub variants: Option<Vec<Variant>>,
-    /// Only these algorithms' rows (reach: ppo, td3, sac; contact: tqc).
+    /// Only these algorithms' rows (reach: ppo, td3, sac; contact: tqc, and
+    /// the rows beyond the paper's table, sac and crossq, only when named).
     #[arg(long, value_delimiter = ',')]
     pub algos: Option<Vec<Algo>>,
     /// Only these env physics settings (contact: gymnasium, paper).

@@ -120,6 +120,19 @@ mod tests {
     }
 
     #[test]
+    fn the_push_crossq_preset_is_the_recipe_of_its_results() {
+        let file = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../docs/results/push_crossq_energy.toml"
+        );
+        let recipe = resolve("FetchPush-v4", Algo::Crossq, file).expect("recipe");
+        let preset = resolve("FetchPush-v4", Algo::Crossq, "reduced").expect("preset");
+        assert_eq!(preset, recipe);
+        assert_eq!(preset.off_policy.energy_share, 0.5);
+        assert_eq!(preset.off_policy.demo_share, 0.0);
+    }
+
+    #[test]
     fn user_files_with_unknown_keys_are_errors() {
         let dir = std::env::temp_dir().join(format!("piper-preset-{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("tmp");
