@@ -19,9 +19,9 @@
 //! is shared by the critics (its statistics are the same for all, and a
 //! per-critic γ, β before a linear layer would be absorbed by its weights).
 
+use super::critic::stacked_layers;
 use burn::module::{Param, RunningState};
 use burn::prelude::*;
-use burn::tensor::Distribution;
 use burn::tensor::activation::relu;
 
 /// ε of every normalisation.
@@ -108,10 +108,8 @@ fn normalize<const D: usize>(
 }
 
 impl BnCritics {
-    /// `n` critics of `input_dim + action_dim → hidden → outputs`. Linear
-    /// layers are initialised as `burn::nn::Linear` (uniform `±1/√d_in`),
-    /// drawn from `device`'s generator layer by layer; γ = 1, β = 0, μ̄ = 0,
-    /// σ̄² = 1.
+    /// `n` critics of `input_dim + action_dim → hidden → outputs`, the
+    /// linear layers [`stacked_layers`]; γ = 1, β = 0, μ̄ = 0, σ̄² = 1.
     pub fn new(
         n: usize,
         input_dim: usize,
@@ -122,24 +120,7 @@ impl BnCritics {
     ) -> BnCritics {
         let n = n.max(1);
         let d_in = input_dim + action_dim;
-        let mut dims = vec![d_in];
-        dims.extend(hidden);
-        dims.push(outputs);
-        let (mut weights, mut biases) = (Vec::new(), Vec::new());
-        for w in dims.windows(2) {
-            let bound = 1.0 / (w[0] as f64).sqrt();
-            let uniform = Distribution::Uniform(-bound, bound);
-            weights.push(Param::from_tensor(Tensor::random(
-                [n, w[0], w[1]],
-                uniform,
-                device,
-            )));
-            biases.push(Param::from_tensor(Tensor::random(
-                [n, 1, w[1]],
-                uniform,
-                device,
-            )));
-        }
+        let (weights, biases) = stacked_layers(n, d_in, hidden, outputs, device);
         let ones3 = |d: usize| Tensor::<3>::ones([n, 1, d], device);
         let zeros3 = |d: usize| Tensor::<3>::zeros([n, 1, d], device);
         BnCritics {
@@ -201,6 +182,7 @@ impl BnCritics {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use burn::tensor::Distribution;
 
     fn host<const D: usize>(t: Tensor<D>) -> Vec<f32> {
         t.into_data().iter::<f32>().collect()

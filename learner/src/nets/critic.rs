@@ -19,6 +19,42 @@ use burn::prelude::*;
 use burn::tensor::Distribution;
 use burn::tensor::activation::relu;
 
+/// Per layer, input first: the weights and the biases of stacked MLPs.
+pub type StackedLayers = (Vec<Param<Tensor<3>>>, Vec<Param<Tensor<3>>>);
+
+/// The stacked linear layers of `n` MLPs `d_in → hidden → outputs`:
+/// per layer a `[n, d_in, d_out]` weight and a `[n, 1, d_out]` bias, drawn
+/// from `device`'s generator layer by layer, uniform in `±1/√d_in` (as
+/// `burn::nn::Linear` and PyTorch's `nn.Linear`). `n = 0` builds one.
+pub fn stacked_layers(
+    n: usize,
+    d_in: usize,
+    hidden: &[usize],
+    outputs: usize,
+    device: &Device,
+) -> StackedLayers {
+    let n = n.max(1);
+    let mut dims = vec![d_in];
+    dims.extend(hidden);
+    dims.push(outputs);
+    let (mut weights, mut biases) = (Vec::new(), Vec::new());
+    for w in dims.windows(2) {
+        let bound = 1.0 / (w[0] as f64).sqrt();
+        let uniform = Distribution::Uniform(-bound, bound);
+        weights.push(Param::from_tensor(Tensor::random(
+            [n, w[0], w[1]],
+            uniform,
+            device,
+        )));
+        biases.push(Param::from_tensor(Tensor::random(
+            [n, 1, w[1]],
+            uniform,
+            device,
+        )));
+    }
+    (weights, biases)
+}
+
 /// `n` critics on `[x, a]`.
 #[derive(Module, Debug)]
 pub struct Critics {
@@ -40,25 +76,7 @@ impl Critics {
         outputs: usize,
         device: &Device,
     ) -> Critics {
-        let n = n.max(1);
-        let mut dims = vec![input_dim + action_dim];
-        dims.extend(hidden);
-        dims.push(outputs);
-        let (mut weights, mut biases) = (Vec::new(), Vec::new());
-        for w in dims.windows(2) {
-            let bound = 1.0 / (w[0] as f64).sqrt();
-            let uniform = Distribution::Uniform(-bound, bound);
-            weights.push(Param::from_tensor(Tensor::random(
-                [n, w[0], w[1]],
-                uniform,
-                device,
-            )));
-            biases.push(Param::from_tensor(Tensor::random(
-                [n, 1, w[1]],
-                uniform,
-                device,
-            )));
-        }
+        let (weights, biases) = stacked_layers(n, input_dim + action_dim, hidden, outputs, device);
         Critics { weights, biases }
     }
 
