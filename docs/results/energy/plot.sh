@@ -23,7 +23,7 @@ target/release/piper plot \
 target/release/piper plot \
   --title "FetchPush-v4, no demonstrations: CrossQ+HER beside SAC+HER" \
   --subtitle "the Push recipe (batch 256, [256,256], energy prioritisation, eps 0.3, TD clip); 100 eval episodes / 20k steps; one line per seed; 2026-12-22/23" \
-  --series "CrossQ, seed 43=docs/results/energy/FetchPush-v4-crossq-energy-43.partial.metrics.csv" \
+  --series "CrossQ, seed 43=docs/results/energy/FetchPush-v4-crossq-energy-43.metrics.csv" \
   --series "SAC, seed 43=docs/results/energy/FetchPush-v4-sac-utd1-energy-43.metrics.csv" \
   --series "SAC UTD 2, seed 43 (stopped)=docs/results/energy/FetchPush-v4-sac-utd2-energy-43.partial.metrics.csv" \
   --series "CrossQ, seed 42=docs/results/energy/FetchPush-v4-crossq-energy-42.partial.metrics.csv" \
