@@ -51,14 +51,7 @@ impl Algo {
 
     /// From the wire code.
     pub fn from_code(code: u32) -> Option<Algo> {
-        match code {
-            1 => Some(Algo::Sac),
-            2 => Some(Algo::Td3),
-            3 => Some(Algo::Tqc),
-            4 => Some(Algo::Ppo),
-            5 => Some(Algo::Crossq),
-            _ => None,
-        }
+        Algo::ALL.into_iter().find(|a| a.code() == code)
     }
 
     /// The kind of policy the algorithm trains and the actors run.
@@ -96,16 +89,14 @@ impl std::fmt::Display for Algo {
 impl std::str::FromStr for Algo {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "sac" => Ok(Algo::Sac),
-            "td3" => Ok(Algo::Td3),
-            "tqc" => Ok(Algo::Tqc),
-            "ppo" => Ok(Algo::Ppo),
-            "crossq" => Ok(Algo::Crossq),
-            other => Err(format!(
-                "unknown algorithm '{other}' (sac, td3, tqc, ppo, crossq)"
-            )),
-        }
+        let lower = s.to_ascii_lowercase();
+        Algo::ALL
+            .into_iter()
+            .find(|a| a.name() == lower)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Algo::ALL.iter().map(|a| a.name()).collect();
+                format!("unknown algorithm '{lower}' ({})", names.join(", "))
+            })
     }
 }
 
@@ -427,6 +418,18 @@ mod tests {
             action_dim: 4,
             obs_clip: 5.0,
         }
+    }
+
+    #[test]
+    fn algorithms_round_trip_through_their_code_and_name() {
+        for a in Algo::ALL {
+            assert_eq!(Algo::from_code(a.code()), Some(a));
+            assert_eq!(a.name().parse::<Algo>(), Ok(a));
+            assert_eq!(a.name().to_ascii_uppercase().parse::<Algo>(), Ok(a));
+        }
+        assert_eq!(Algo::from_code(0), None);
+        let err = "dqn".parse::<Algo>().expect_err("unknown");
+        assert_eq!(err, "unknown algorithm 'dqn' (sac, td3, tqc, ppo, crossq)");
     }
 
     #[test]
