@@ -35,7 +35,7 @@
 use super::entropy::{Entropy, target_entropy};
 use super::tqc::{quantile_huber_loss, truncated_pool};
 use super::{
-    ActorPenalty, CheckpointError, Common, Losses, OffPolicy, adam_beta1, load_module,
+    ActorPenalty, CheckpointError, Common, Losses, OffPolicy, PolicyDelay, adam_beta1, load_module,
     load_optim_as, save_module, save_optim, scalar, with_penalty,
 };
 use crate::batch::TensorBatch;
@@ -103,8 +103,8 @@ pub struct Crossq {
     actor_opt: ModuleOptimizer,
     critic_opt: ModuleOptimizer,
     entropy: Entropy,
-    /// Critic updates done (decides the delayed actor steps).
-    updates: u64,
+    /// Which critic updates also step the actor and α.
+    delay: PolicyDelay,
 }
 
 impl Crossq {
@@ -135,7 +135,7 @@ impl Crossq {
             critic_opt: adam_beta1(cfg.adam_beta1),
             common,
             cfg: cfg.clone(),
-            updates: 0,
+            delay: PolicyDelay::new(cfg.policy_delay),
         }
     }
 
@@ -198,12 +198,8 @@ impl OffPolicy for Crossq {
         out.push("critic_loss", scalar(critic_loss.clone().inner()));
         let g = GradientsParams::from_grads(critic_loss.backward(), &self.critic);
         self.critic = self.critic_opt.step(lr, self.critic.clone(), g);
-        self.updates += 1;
         // 5. delayed actor and temperature
-        if self
-            .updates
-            .is_multiple_of(self.cfg.policy_delay.max(1) as u64)
-        {
+        if self.delay.tick() {
             let (a_pi, logp) = self
                 .actor
                 .sample_squashed(batch.x.clone(), normal(rng, b, a_dim, &device));
@@ -228,7 +224,7 @@ impl OffPolicy for Crossq {
     }
 
     fn steps_actor_next(&self) -> bool {
-        (self.updates + 1).is_multiple_of(self.cfg.policy_delay.max(1) as u64)
+        self.delay.steps_next()
     }
 
     fn policy(&self) -> &PolicyNet {
@@ -241,8 +237,7 @@ impl OffPolicy for Crossq {
         save_optim(&self.actor_opt, dir, "actor")?;
         save_optim(&self.critic_opt, dir, "critic")?;
         self.entropy.save(dir)?;
-        let path = dir.join("crossq_updates.txt");
-        std::fs::write(&path, self.updates.to_string()).map_err(|e| CheckpointError::new(&path, e))
+        self.delay.save(dir, "crossq_updates")
     }
 
     fn load(&mut self, dir: &Path) -> Result<(), CheckpointError> {
@@ -252,12 +247,6 @@ impl OffPolicy for Crossq {
         self.actor_opt = load_optim_as(fresh(), dir, "actor")?;
         self.critic_opt = load_optim_as(fresh(), dir, "critic")?;
         self.entropy.load(dir)?;
-        let path = dir.join("crossq_updates.txt");
-        let text = std::fs::read_to_string(&path).map_err(|e| CheckpointError::new(&path, e))?;
-        self.updates = text
-            .trim()
-            .parse()
-            .map_err(|e| CheckpointError::new(&path, e))?;
-        Ok(())
+        self.delay.load(dir, "crossq_updates")
     }
 }

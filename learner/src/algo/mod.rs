@@ -253,6 +253,54 @@ impl Nets {
     }
 }
 
+/// Delayed policy updates (TD3's and CrossQ's): counts critic updates and
+/// says which of them also step the actor — every `every`-th. The count is
+/// checkpointed as `dir/<name>.txt`.
+#[derive(Clone, Debug)]
+pub struct PolicyDelay {
+    every: u64,
+    /// Critic updates done.
+    updates: u64,
+}
+
+impl PolicyDelay {
+    /// A delay of `every` updates (0 counts as 1).
+    pub fn new(every: usize) -> PolicyDelay {
+        PolicyDelay {
+            every: every.max(1) as u64,
+            updates: 0,
+        }
+    }
+
+    /// Counts one critic update; whether the actor steps after it.
+    pub fn tick(&mut self) -> bool {
+        self.updates += 1;
+        self.updates.is_multiple_of(self.every)
+    }
+
+    /// Whether the next [`PolicyDelay::tick`] will return true.
+    pub fn steps_next(&self) -> bool {
+        (self.updates + 1).is_multiple_of(self.every)
+    }
+
+    /// Writes the count to `dir/<name>.txt`.
+    pub fn save(&self, dir: &Path, name: &str) -> Result<(), CheckpointError> {
+        let path = dir.join(format!("{name}.txt"));
+        std::fs::write(&path, self.updates.to_string()).map_err(|e| CheckpointError::new(&path, e))
+    }
+
+    /// Reads what [`PolicyDelay::save`] wrote.
+    pub fn load(&mut self, dir: &Path, name: &str) -> Result<(), CheckpointError> {
+        let path = dir.join(format!("{name}.txt"));
+        let text = std::fs::read_to_string(&path).map_err(|e| CheckpointError::new(&path, e))?;
+        self.updates = text
+            .trim()
+            .parse()
+            .map_err(|e| CheckpointError::new(&path, e))?;
+        Ok(())
+    }
+}
+
 /// The actor loss of every off-policy algorithm: records the RL loss as
 /// `actor_loss` and adds the penalty evaluated at the policy's action `a_pi`
 /// (if any).

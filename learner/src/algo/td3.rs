@@ -14,7 +14,8 @@
 //!    the deterministic policy off the saturated corners of `[−1, 1]ᵈ`.
 
 use super::{
-    ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, load_module, save_module,
+    ActorPenalty, CheckpointError, Common, Losses, Nets, OffPolicy, PolicyDelay, load_module,
+    save_module,
 };
 use crate::batch::TensorBatch;
 use crate::nets::params::soft_update;
@@ -63,8 +64,8 @@ pub struct Td3 {
     nets: Nets,
     /// μ̄ (plain).
     actor_target: PolicyNet,
-    /// Critic updates done (decides the delayed actor steps).
-    updates: u64,
+    /// Which critic updates also step the actor.
+    delay: PolicyDelay,
 }
 
 impl Td3 {
@@ -76,7 +77,7 @@ impl Td3 {
             common,
             cfg: cfg.clone(),
             nets,
-            updates: 0,
+            delay: PolicyDelay::new(cfg.policy_delay),
         }
     }
 }
@@ -108,12 +109,8 @@ impl OffPolicy for Td3 {
             .squared_error(batch.x.clone(), batch.action.clone(), y);
         let v = self.nets.step_critic(critic_loss, lr);
         out.push("critic_loss", v);
-        self.updates += 1;
         // 4. delayed actor and targets
-        if self
-            .updates
-            .is_multiple_of(self.cfg.policy_delay.max(1) as u64)
-        {
+        if self.delay.tick() {
             let a_pi = self.nets.actor.deterministic(batch.x.clone());
             let q1 = self
                 .nets
@@ -139,7 +136,7 @@ impl OffPolicy for Td3 {
     }
 
     fn steps_actor_next(&self) -> bool {
-        (self.updates + 1).is_multiple_of(self.cfg.policy_delay.max(1) as u64)
+        self.delay.steps_next()
     }
 
     fn policy(&self) -> &PolicyNet {
@@ -149,19 +146,12 @@ impl OffPolicy for Td3 {
     fn save(&self, dir: &Path) -> Result<(), CheckpointError> {
         self.nets.save(dir)?;
         save_module(&self.actor_target, dir, "actor_target")?;
-        let path = dir.join("td3_updates.txt");
-        std::fs::write(&path, self.updates.to_string()).map_err(|e| CheckpointError::new(&path, e))
+        self.delay.save(dir, "td3_updates")
     }
 
     fn load(&mut self, dir: &Path) -> Result<(), CheckpointError> {
         self.nets.load(dir)?;
         self.actor_target = load_module(self.actor_target.clone(), dir, "actor_target")?;
-        let path = dir.join("td3_updates.txt");
-        let text = std::fs::read_to_string(&path).map_err(|e| CheckpointError::new(&path, e))?;
-        self.updates = text
-            .trim()
-            .parse()
-            .map_err(|e| CheckpointError::new(&path, e))?;
-        Ok(())
+        self.delay.load(dir, "td3_updates")
     }
 }
