@@ -66,7 +66,7 @@ pub enum Stats {
 }
 
 /// `γ (h − μ) / √(σ² + ε) + β` over dimension `dim`, with the statistics of
-/// `stats`; returns the batch's μ and σ² when it used them.
+/// `stats` (batch statistics are also folded into `running`).
 fn normalize<const D: usize>(
     h: Tensor<D>,
     dim: usize,
