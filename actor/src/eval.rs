@@ -173,7 +173,13 @@ pub fn evaluate_observed(
         loop {
             obs32.clear();
             obs32.extend(obs.observation.iter().map(|&v| v as f32));
-            policy_input(&obs32, &obs.desired_goal.map(|v| v as f32), &mut input);
+            policy_input(
+                &obs32,
+                &obs.achieved_goal.map(|v| v as f32),
+                &obs.desired_goal.map(|v| v as f32),
+                policy.spec().goal_error,
+                &mut input,
+            );
             policy.deterministic(&input, &mut act32)?;
             for (d, s) in action.iter_mut().zip(&act32) {
                 *d = f64::from(*s).clamp(-1.0, 1.0);

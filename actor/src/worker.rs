@@ -198,8 +198,13 @@ impl ActorWorker {
                 Some(p) if !random => {
                     self.obs32.clear();
                     self.obs32.extend(o.observation.iter().map(|&v| v as f32));
-                    let goal = o.desired_goal.map(|v| v as f32);
-                    policy_input(&self.obs32, &goal, &mut self.input);
+                    policy_input(
+                        &self.obs32,
+                        &o.achieved_goal.map(|v| v as f32),
+                        &o.desired_goal.map(|v| v as f32),
+                        p.spec().goal_error,
+                        &mut self.input,
+                    );
                     for pair in self.eps.chunks_mut(2) {
                         let (a, b) = box_muller(1.0 - self.rng.random::<f64>(), self.rng.random());
                         pair[0] = a as f32;
@@ -353,6 +358,7 @@ mod tests {
         let spec = PolicySpec {
             kind: PolicyKind::Deterministic,
             input_dim: w.obs[0].observation.len() + 3,
+            goal_error: false,
             hidden: vec![],
             action_dim: 4,
             obs_clip: 10.0,

@@ -17,6 +17,7 @@ fn main() {
         tau: 0.005,
         lr: 1e-3,
         input_dim: 13,
+        goal_error: false,
         action_dim: 4,
         actor_hidden: vec![64, 64],
         critic_hidden: vec![64, 64],

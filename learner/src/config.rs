@@ -94,6 +94,10 @@ pub struct NetConfig {
     pub normalize: bool,
     /// Clip of normalised inputs.
     pub obs_clip: f32,
+    /// Append the goal error `achieved_goal − desired_goal` to the networks'
+    /// input (`[obs, g, ag − g]`, [`piper_protocol::policy::policy_input`]):
+    /// the distance the sparse reward thresholds becomes a linear feature.
+    pub goal_error: bool,
     /// Where the learner computes: `cpu` (default) or `gpu` (a build with
     /// `--features gpu`; see [`crate::device`]).
     pub device: ComputeDevice,
@@ -112,6 +116,7 @@ impl Default for NetConfig {
             gamma: 0.95,
             normalize: true,
             obs_clip: 10.0,
+            goal_error: false,
             device: ComputeDevice::Cpu,
             threads: 0,
         }

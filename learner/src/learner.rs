@@ -25,8 +25,8 @@ use crate::physics::data::physics_batch;
 use crate::physics::{Physics, TaskKind};
 use crate::replay::{Batch, Replay, ReplayConfig, RewardFn};
 use burn::prelude::*;
-use piper_protocol::policy::{PolicySpec, policy_input};
-use piper_protocol::transition::{GOAL, Transition, TransitionError};
+use piper_protocol::policy::{self, PolicySpec, policy_input};
+use piper_protocol::transition::{Transition, TransitionError};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -103,12 +103,13 @@ impl Learner {
         reward: Box<RewardFn>,
     ) -> Result<Learner, DeviceError> {
         let device = crate::device::open(cfg.net.device)?;
-        let input_dim = dims.obs_dim + GOAL;
+        let input_dim = policy::input_dim(dims.obs_dim, cfg.net.goal_error);
         let common = Common {
             gamma: cfg.net.gamma,
             tau: cfg.off_policy.tau,
             lr: cfg.net.learning_rate,
             input_dim,
+            goal_error: cfg.net.goal_error,
             action_dim: dims.action_dim,
             actor_hidden: cfg.net.actor_hidden.clone(),
             critic_hidden: cfg.net.critic_hidden.clone(),
@@ -223,7 +224,13 @@ impl Learner {
             return Err(e);
         }
         if self.cfg.net.normalize {
-            policy_input(&t.obs[..self.dims.obs_dim], &t.desired_goal, &mut self.raw);
+            policy_input(
+                &t.obs[..self.dims.obs_dim],
+                &t.achieved_goal,
+                &t.desired_goal,
+                self.cfg.net.goal_error,
+                &mut self.raw,
+            );
             self.norm.update(&self.raw);
         }
         if let Some(p) = &mut self.physics {
@@ -404,12 +411,16 @@ impl Learner {
         if self.cfg.net.normalize {
             let (mean, scale) = self.norm.export();
             InputNorm {
+                goal_error: self.cfg.net.goal_error,
                 mean,
                 scale,
                 clip: self.cfg.net.obs_clip,
             }
         } else {
-            InputNorm::identity(self.dims.obs_dim + GOAL)
+            InputNorm::identity(
+                policy::input_dim(self.dims.obs_dim, self.cfg.net.goal_error),
+                self.cfg.net.goal_error,
+            )
         }
     }
 
@@ -419,7 +430,8 @@ impl Learner {
         let n = self.input_norm();
         PolicySpec {
             kind,
-            input_dim: self.dims.obs_dim + GOAL,
+            input_dim: policy::input_dim(self.dims.obs_dim, self.cfg.net.goal_error),
+            goal_error: self.cfg.net.goal_error,
             hidden: self.cfg.net.actor_hidden.clone(),
             action_dim: self.dims.action_dim,
             obs_clip: n.clip,

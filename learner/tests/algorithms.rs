@@ -84,6 +84,7 @@ fn squashed_gaussian_log_prob_matches_the_change_of_variables() {
     let spec = PolicySpec {
         kind: PolicyKind::SquashedGaussian,
         input_dim: 3,
+        goal_error: false,
         hidden: vec![8],
         action_dim: 2,
         obs_clip: 10.0,
@@ -356,7 +357,13 @@ fn td3_action_l2_shrinks_the_actions() {
         let (mut x, mut xn, mut a) = (Vec::new(), vec![0.0; 13], [0.0f32; 4]);
         let mut sum = 0.0;
         for t in &data {
-            piper_protocol::policy::policy_input(&t.obs[..10], &t.desired_goal, &mut x);
+            piper_protocol::policy::policy_input(
+                &t.obs[..10],
+                &t.achieved_goal,
+                &t.desired_goal,
+                false,
+                &mut x,
+            );
             piper_protocol::policy::normalize_into(&x, &norm.mean, &norm.scale, norm.clip, &mut xn);
             policy.deterministic(&xn, &mut a).expect("act");
             sum += a.iter().map(|v| f64::from(v * v)).sum::<f64>() / 4.0;

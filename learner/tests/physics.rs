@@ -206,6 +206,7 @@ fn linear_policy() -> PolicySpec {
     PolicySpec {
         kind: PolicyKind::Deterministic,
         input_dim: IN,
+        goal_error: false,
         hidden: vec![],
         action_dim: ACT,
         obs_clip: 10.0,
@@ -420,6 +421,7 @@ fn physics_terms_read_the_rows_the_physics_batch_describes() {
     let spec = PolicySpec {
         kind: PolicyKind::Deterministic,
         input_dim: IN,
+        goal_error: false,
         hidden: vec![8],
         action_dim: ACT,
         obs_clip: 10.0,

@@ -1,8 +1,11 @@
 //! The policy network as a flat `f32` vector: what the learner broadcasts and
 //! what an actor evaluates, without burn on the actor side.
 //!
-//! Input: `x = [observation, desired_goal]` (`input_dim = obs_dim + 3`),
-//! normalised as `clip((x − μ) · s, −clip, clip)` with `s = 1/√(σ² + ε)`.
+//! Input: `x = [observation, desired_goal]` (`input_dim = obs_dim + 3`), or
+//! with [`PolicySpec::goal_error`] `x = [observation, desired_goal,
+//! achieved_goal − desired_goal]` (`obs_dim + 6`): the goal error as its own
+//! feature, so that a network resolves the 5 cm success radius without first
+//! learning to subtract two inputs; normalised as `clip((x − μ) · s, −clip, clip)` with `s = 1/√(σ² + ε)`.
 //! Network: `Linear → ReLU → … → Linear`; each `Linear` is stored as its
 //! weight `[d_in, d_out]` row-major followed by its bias `[d_out]` (burn's
 //! default `Row` layout and traversal order). The head reads the output:
@@ -14,6 +17,8 @@
 //! | `Gaussian` (PPO) | `μ` (A), plus a state-independent `log σ` (A) | `μ` | `μ + σ ε` |
 //!
 //! Flat order: `[μ_x (input_dim), s_x (input_dim), MLP layers…, log σ (Gaussian only)]`.
+
+use crate::transition::GOAL;
 
 /// `log σ` is clamped to this range (SB3's SAC: −20, 2).
 pub const LOG_STD_MIN: f32 = -20.0;
@@ -49,8 +54,10 @@ impl PolicyKind {
 pub struct PolicySpec {
     /// Head kind.
     pub kind: PolicyKind,
-    /// Network input width (observation + goal).
+    /// Network input width ([`input_dim`] of the observation width).
     pub input_dim: usize,
+    /// The input appends `achieved_goal − desired_goal` ([`policy_input`]).
+    pub goal_error: bool,
     /// Hidden widths.
     pub hidden: Vec<usize>,
     /// Action width.
@@ -119,11 +126,27 @@ impl PolicySpec {
     }
 }
 
-/// Builds the network input `[observation, desired_goal]` into `out`.
-pub fn policy_input(observation: &[f32], desired_goal: &[f32], out: &mut Vec<f32>) {
+/// Width of the network input for an observation of `obs_dim` values:
+/// `obs_dim + 3`, or `obs_dim + 6` with the goal error.
+pub fn input_dim(obs_dim: usize, goal_error: bool) -> usize {
+    obs_dim + if goal_error { 2 * GOAL } else { GOAL }
+}
+
+/// Builds the network input into `out`: `[observation, desired_goal]`, and
+/// with `goal_error` also `achieved_goal − desired_goal`.
+pub fn policy_input(
+    observation: &[f32],
+    achieved_goal: &[f32; GOAL],
+    desired_goal: &[f32; GOAL],
+    goal_error: bool,
+    out: &mut Vec<f32>,
+) {
     out.clear();
     out.extend_from_slice(observation);
     out.extend_from_slice(desired_goal);
+    if goal_error {
+        out.extend(achieved_goal.iter().zip(desired_goal).map(|(a, g)| a - g));
+    }
 }
 
 /// Normalises `x` into `out`: `clip((x − μ)·s, −clip, clip)` — the one
@@ -311,10 +334,22 @@ mod tests {
         PolicySpec {
             kind,
             input_dim: 3,
+            goal_error: false,
             hidden: vec![4],
             action_dim: 2,
             obs_clip: 5.0,
         }
+    }
+
+    #[test]
+    fn goal_error_appends_achieved_minus_desired() {
+        let mut x = Vec::new();
+        policy_input(&[7.0], &[1.0, 2.0, 3.0], &[0.5, 2.5, 3.0], false, &mut x);
+        assert_eq!(x, [7.0, 0.5, 2.5, 3.0]);
+        assert_eq!(x.len(), input_dim(1, false));
+        policy_input(&[7.0], &[1.0, 2.0, 3.0], &[0.5, 2.5, 3.0], true, &mut x);
+        assert_eq!(x, [7.0, 0.5, 2.5, 3.0, 0.5, -0.5, 0.0]);
+        assert_eq!(x.len(), input_dim(1, true));
     }
 
     #[test]

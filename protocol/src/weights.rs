@@ -3,7 +3,7 @@
 //! to every actor.
 //!
 //! The header is the iceoryx2 *user header* of a `[f32]` slice sample, so it
-//! is `#[repr(C)]`, fixed-size (64 bytes) and made of integers only. Codes are
+//! is `#[repr(C)]`, fixed-size (72 bytes) and made of integers only. Codes are
 //! stored as `u32`, never as Rust enums: a byte pattern read from shared
 //! memory must not be able to form an invalid enum value. [`WeightsHeader::validate`]
 //! is the boundary check an actor runs before it touches the payload.
@@ -14,7 +14,7 @@
 use crate::policy::{PolicyKind, PolicySpec};
 
 /// Layout version of [`WeightsHeader`]: bump whenever a field changes.
-pub const WEIGHTS_LAYOUT_VERSION: u32 = 1;
+pub const WEIGHTS_LAYOUT_VERSION: u32 = 2;
 /// Most hidden layers a header can describe.
 pub const MAX_HIDDEN_LAYERS: usize = 4;
 /// Largest accepted network input width.
@@ -110,14 +110,18 @@ pub struct WeightsHeader {
     pub algo: u32,
     /// [`PolicyKind`] code: how the actor turns the network output into an action.
     pub kind: u32,
-    /// Network input width (observation + goal).
+    /// Network input width (observation + goal, + goal error).
     pub input_dim: u32,
+    /// 1: the input appends the goal error ([`PolicySpec::goal_error`]); 0: not.
+    pub goal_error: u32,
     /// Action width.
     pub action_dim: u32,
     /// Number of used entries of `hidden`.
     pub n_hidden: u32,
     /// Hidden layer widths; entries from `n_hidden` on are 0.
     pub hidden: [u32; MAX_HIDDEN_LAYERS],
+    /// Zero (keeps the `u64` fields aligned without implicit padding).
+    pub reserved: u32,
     /// Length of the payload (`PolicySpec::flat_len`).
     pub param_count: u64,
     /// [`layout_hash`] of (kind, dims, hidden).
@@ -140,7 +144,7 @@ pub enum WeightsError {
     /// An unknown enum code.
     #[error("weights {field} code {got} is unknown")]
     UnknownCode {
-        /// The field (`algo` or `kind`).
+        /// The field (`algo`, `kind`, `goal_error` or `reserved`).
         field: &'static str,
         /// The code.
         got: u32,
@@ -203,16 +207,22 @@ fn fnv1a(mut h: u64, bytes: &[u8]) -> u64 {
 }
 
 /// FNV-1a (64-bit) over the little-endian bytes of `kind`, `input_dim`,
-/// `action_dim`, `hidden.len()` and the hidden widths padded with zeros to
+/// `goal_error`, `action_dim`, `hidden.len()` and the hidden widths padded with zeros to
 /// [`MAX_HIDDEN_LAYERS`]. Stable across builds and machines; a change of
 /// this function is a [`WEIGHTS_LAYOUT_VERSION`] bump. Widths beyond
 /// [`MAX_HIDDEN_LAYERS`] are ignored (such a layout fails validation anyway).
-pub fn layout_hash(kind: u32, input_dim: u32, action_dim: u32, hidden: &[u32]) -> u64 {
+pub fn layout_hash(
+    kind: u32,
+    input_dim: u32,
+    goal_error: u32,
+    action_dim: u32,
+    hidden: &[u32],
+) -> u64 {
     let n = hidden.len().min(MAX_HIDDEN_LAYERS);
     let mut padded = [0u32; MAX_HIDDEN_LAYERS];
     padded[..n].copy_from_slice(&hidden[..n]);
     let mut h = FNV_OFFSET;
-    for v in [kind, input_dim, action_dim, n as u32] {
+    for v in [kind, input_dim, goal_error, action_dim, n as u32] {
         h = fnv1a(h, &v.to_le_bytes());
     }
     for v in padded {
@@ -264,16 +274,19 @@ impl WeightsHeader {
         let input_dim = narrow("input_dim", spec.input_dim, MAX_INPUT_DIM)?;
         let action_dim = narrow("action_dim", spec.action_dim, MAX_ACTION_DIM)?;
         let n_hidden = spec.hidden.len();
+        let goal_error = u32::from(spec.goal_error);
         let header = WeightsHeader {
             layout_version: WEIGHTS_LAYOUT_VERSION,
             algo: algo.code(),
             kind,
             input_dim,
+            goal_error,
             action_dim,
             n_hidden: n_hidden as u32,
             hidden,
+            reserved: 0,
             param_count: spec.flat_len() as u64,
-            layout_hash: layout_hash(kind, input_dim, action_dim, &hidden[..n_hidden]),
+            layout_hash: layout_hash(kind, input_dim, goal_error, action_dim, &hidden[..n_hidden]),
             policy_version,
         };
         header.validate(spec.flat_len())?;
@@ -290,6 +303,7 @@ impl WeightsHeader {
         layout_hash(
             self.kind,
             self.input_dim,
+            self.goal_error,
             self.action_dim,
             self.hidden_widths(),
         )
@@ -301,6 +315,7 @@ impl WeightsHeader {
         Some(PolicySpec {
             kind: PolicyKind::from_code(self.kind)?,
             input_dim: self.input_dim as usize,
+            goal_error: self.goal_error == 1,
             hidden: self.hidden_widths().iter().map(|&h| h as usize).collect(),
             action_dim: self.action_dim as usize,
             obs_clip,
@@ -343,6 +358,11 @@ impl WeightsHeader {
                 });
             }
         }
+        for (field, got) in [("goal_error", self.goal_error), ("reserved", self.reserved)] {
+            if got > u32::from(field == "goal_error") {
+                return Err(WeightsError::UnknownCode { field, got });
+            }
+        }
         let n_hidden = self.n_hidden as usize;
         if n_hidden > MAX_HIDDEN_LAYERS {
             return Err(WeightsError::Dimension {
@@ -367,6 +387,7 @@ impl WeightsHeader {
         let spec = PolicySpec {
             kind,
             input_dim: self.input_dim as usize,
+            goal_error: self.goal_error == 1,
             hidden: self.hidden_widths().iter().map(|&h| h as usize).collect(),
             action_dim: self.action_dim as usize,
             obs_clip: 0.0,
@@ -414,6 +435,7 @@ mod tests {
         PolicySpec {
             kind,
             input_dim: 28,
+            goal_error: false,
             hidden,
             action_dim: 4,
             obs_clip: 5.0,
@@ -433,24 +455,25 @@ mod tests {
     }
 
     #[test]
-    fn header_is_64_bytes_without_padding() {
-        assert_eq!(std::mem::size_of::<WeightsHeader>(), 64);
+    fn header_is_72_bytes_without_padding() {
+        assert_eq!(std::mem::size_of::<WeightsHeader>(), 72);
         assert_eq!(std::mem::align_of::<WeightsHeader>(), 8);
     }
 
     #[test]
     fn layout_hash_is_stable() {
         // Pinned values: a change here breaks actors of another build.
-        assert_eq!(layout_hash(0, 0, 0, &[]), 0x0c82_1078_4d8a_f5a5);
-        let h = layout_hash(1, 28, 4, &[256, 256]);
-        assert_eq!(h, 0x1e61_af25_871f_4d4e);
+        assert_eq!(layout_hash(0, 0, 0, 0, &[]), 0x943c_f288_4143_4e75);
+        let h = layout_hash(1, 28, 0, 4, &[256, 256]);
+        assert_eq!(h, 0xf82f_0677_7b94_e8ce);
         // Order and every field matter; trailing zeros are not a layer.
-        assert_ne!(h, layout_hash(1, 4, 28, &[256, 256]));
-        assert_ne!(h, layout_hash(2, 28, 4, &[256, 256]));
-        assert_ne!(h, layout_hash(1, 28, 4, &[256, 256, 0]));
+        assert_ne!(h, layout_hash(1, 4, 0, 28, &[256, 256]));
+        assert_ne!(h, layout_hash(2, 28, 0, 4, &[256, 256]));
+        assert_ne!(h, layout_hash(1, 28, 1, 4, &[256, 256]));
+        assert_ne!(h, layout_hash(1, 28, 0, 4, &[256, 256, 0]));
         assert_ne!(
-            layout_hash(1, 28, 4, &[64, 128]),
-            layout_hash(1, 28, 4, &[128, 64])
+            layout_hash(1, 28, 0, 4, &[64, 128]),
+            layout_hash(1, 28, 0, 4, &[128, 64])
         );
     }
 
@@ -460,9 +483,17 @@ mod tests {
         let h = WeightsHeader::for_spec(Algo::Sac, &s, 7).expect("fits");
         assert_eq!(h.param_count, s.flat_len() as u64);
         assert_eq!(h.param_count, 75_328);
-        assert_eq!(h.layout_hash, layout_hash(1, 28, 4, &[256, 256]));
+        assert_eq!(h.layout_hash, layout_hash(1, 28, 0, 4, &[256, 256]));
         assert_eq!(h.validate(s.flat_len()), Ok(()));
         assert_eq!(h.spec(5.0), Some(s.clone()));
+        let e = PolicySpec {
+            input_dim: 31,
+            goal_error: true,
+            ..s.clone()
+        };
+        let he = WeightsHeader::for_spec(Algo::Crossq, &e, 7).expect("fits");
+        assert_eq!((he.goal_error, he.validate(e.flat_len())), (1, Ok(())));
+        assert_eq!(he.spec(5.0), Some(e));
         let tqc = spec(PolicyKind::SquashedGaussian, vec![512, 512, 512]);
         let ht = WeightsHeader::for_spec(Algo::Tqc, &tqc, 0).expect("fits");
         assert_eq!(ht.param_count, 544_320);
@@ -492,6 +523,20 @@ mod tests {
         assert!(matches!(
             check(&|b| b.kind = 0, n),
             Err(WeightsError::UnknownCode { field: "kind", .. })
+        ));
+        assert!(matches!(
+            check(&|b| b.goal_error = 2, n),
+            Err(WeightsError::UnknownCode {
+                field: "goal_error",
+                got: 2
+            })
+        ));
+        assert!(matches!(
+            check(&|b| b.reserved = 1, n),
+            Err(WeightsError::UnknownCode {
+                field: "reserved",
+                got: 1
+            })
         ));
         assert!(matches!(
             check(&|b| b.input_dim = 0, n),

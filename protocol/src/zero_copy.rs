@@ -13,11 +13,11 @@ use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 // The names below carry the layout versions: a bump must update them.
 const _: () = assert!(LAYOUT_VERSION == 3);
-const _: () = assert!(WEIGHTS_LAYOUT_VERSION == 1);
+const _: () = assert!(WEIGHTS_LAYOUT_VERSION == 2);
 const _: () = assert!(STATS_LAYOUT_VERSION == 3);
 const _: () = assert!(CONTROL_LAYOUT_VERSION == 1);
 const _: () = assert!(core::mem::size_of::<Transition>() == 1360);
-const _: () = assert!(core::mem::size_of::<WeightsHeader>() == 64);
+const _: () = assert!(core::mem::size_of::<WeightsHeader>() == 72);
 const _: () = assert!(core::mem::size_of::<ActorStats>() == 104);
 const _: () = assert!(core::mem::size_of::<LearnerStats>() == 80);
 const _: () = assert!(core::mem::size_of::<Control>() == 40);
@@ -39,7 +39,7 @@ unsafe impl ZeroCopySend for Transition {
 // SAFETY: see above.
 unsafe impl ZeroCopySend for WeightsHeader {
     unsafe fn type_name() -> &'static str {
-        "piper::WeightsHeader@1"
+        "piper::WeightsHeader@2"
     }
 }
 // SAFETY: see above.
@@ -73,7 +73,7 @@ mod tests {
     #[test]
     fn type_names_are_pinned() {
         assert_eq!(name::<Transition>(), "piper::Transition@3");
-        assert_eq!(name::<WeightsHeader>(), "piper::WeightsHeader@1");
+        assert_eq!(name::<WeightsHeader>(), "piper::WeightsHeader@2");
         assert_eq!(name::<Control>(), "piper::Control@1");
         assert_eq!(name::<ActorStats>(), "piper::ActorStats@3");
         assert_eq!(name::<LearnerStats>(), "piper::LearnerStats@3");

@@ -368,6 +368,7 @@ fn spec(input_dim: usize, hidden: &[usize]) -> PolicySpec {
     PolicySpec {
         kind: PolicyKind::SquashedGaussian,
         input_dim,
+        goal_error: false,
         hidden: hidden.to_vec(),
         action_dim: ACT,
         obs_clip: 5.0,

@@ -42,9 +42,8 @@ use piper_actor::env::fetch::{EnvConfig, FetchEnv};
 use piper_learner::config::TrainConfig;
 use piper_learner::learner::EnvDims;
 use piper_protocol::ipc::IpcConfig;
-use piper_protocol::policy::PolicySpec;
+use piper_protocol::policy::{self, PolicySpec};
 use piper_protocol::service::{MAX_RUN_NAME, validate_run_name};
-use piper_protocol::transition::GOAL;
 use std::path::Path;
 use std::time::Duration;
 
@@ -100,7 +99,8 @@ pub fn env_dims(env: &EnvConfig) -> Result<EnvDims> {
 pub fn policy_spec(cfg: &TrainConfig, dims: EnvDims) -> PolicySpec {
     PolicySpec {
         kind: cfg.run.algo.policy_kind(),
-        input_dim: dims.obs_dim + GOAL,
+        input_dim: policy::input_dim(dims.obs_dim, cfg.net.goal_error),
+        goal_error: cfg.net.goal_error,
         hidden: cfg.net.actor_hidden.clone(),
         action_dim: dims.action_dim,
         obs_clip: if cfg.net.normalize {
@@ -158,10 +158,11 @@ mod tests {
     #[test]
     fn policy_spec_matches_the_learners() {
         for algo in Algo::ALL {
-            for normalize in [true, false] {
+            for (normalize, goal_error) in [(true, false), (false, false), (true, true)] {
                 let mut cfg = TrainConfig::default();
                 cfg.run.algo = algo;
                 cfg.net.normalize = normalize;
+                cfg.net.goal_error = goal_error;
                 cfg.off_policy.buffer_size = 1000;
                 let env = env_config(&cfg).expect("env");
                 let (learner, dims) = new_learner(&cfg, &env).expect("learner");

@@ -35,6 +35,8 @@ pub struct Common {
     pub lr: f64,
     /// Network input width.
     pub input_dim: usize,
+    /// The input carries the goal error (`net.goal_error`, part of the policy spec).
+    pub goal_error: bool,
     /// Action width.
     pub action_dim: usize,
     /// Actor hidden widths.
@@ -72,6 +74,7 @@ impl Common {
         PolicySpec {
             kind,
             input_dim: self.input_dim,
+            goal_error: self.goal_error,
             hidden: self.actor_hidden.clone(),
             action_dim: self.action_dim,
             obs_clip: self.obs_clip,
@@ -388,6 +391,7 @@ mod tests {
             tau: 0.005,
             lr: 1e-3,
             input_dim: 4,
+            goal_error: false,
             action_dim: 2,
             actor_hidden: vec![8],
             critic_hidden: vec![8],

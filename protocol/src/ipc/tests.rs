@@ -44,6 +44,7 @@ fn spec() -> PolicySpec {
     PolicySpec {
         kind: PolicyKind::SquashedGaussian,
         input_dim: 28,
+        goal_error: false,
         hidden: vec![16, 16],
         action_dim: ACT,
         obs_clip: 5.0,
