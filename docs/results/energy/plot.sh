@@ -26,6 +26,6 @@ target/release/piper plot \
   --series "CrossQ, seed 43=docs/results/energy/FetchPush-v4-crossq-energy-43.metrics.csv" \
   --series "SAC, seed 43=docs/results/energy/FetchPush-v4-sac-utd1-energy-43.metrics.csv" \
   --series "SAC UTD 2, seed 43 (stopped)=docs/results/energy/FetchPush-v4-sac-utd2-energy-43.partial.metrics.csv" \
-  --series "CrossQ, seed 42=docs/results/energy/FetchPush-v4-crossq-energy-42.partial.metrics.csv" \
+  --series "CrossQ, seed 42=docs/results/energy/FetchPush-v4-crossq-energy-42.metrics.csv" \
   --series "SAC, seed 42=docs/results/energy/FetchPush-v4-sac-utd1-energy-42.metrics.csv" \
   --out docs/results/energy/push-crossq
