@@ -78,6 +78,17 @@ impl Algo {
             Algo::Crossq => "crossq",
         }
     }
+
+    /// The name as the literature writes it (reports, figure legends).
+    pub fn label(self) -> &'static str {
+        match self {
+            Algo::Sac => "SAC",
+            Algo::Td3 => "TD3",
+            Algo::Tqc => "TQC",
+            Algo::Ppo => "PPO",
+            Algo::Crossq => "CrossQ",
+        }
+    }
 }
 
 impl std::fmt::Display for Algo {

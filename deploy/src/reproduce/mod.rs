@@ -197,7 +197,7 @@ fn write_plots(
             .iter()
             .filter_map(|c| {
                 c.budget_steps
-                    .map(|b| format!("{} {b}", c.algo.to_uppercase()))
+                    .map(|b| format!("{} {b}", report::algo_label(&c.algo)))
             })
             .collect();
         budgets.dedup();
@@ -228,7 +228,7 @@ fn write_plots(
                 .iter()
                 .map(|c| plot::Series {
                     label: plot::seeds_label(
-                        &format!("{} {}", c.algo.to_uppercase(), c.variant.label()),
+                        &format!("{} {}", report::algo_label(&c.algo), c.variant.label()),
                         c.seeds.len(),
                     ),
                     curve: &c.curve,

@@ -6,6 +6,7 @@
 use super::aggregate::{Aggregates, Cell, Claim, Comparison, MIN_SEEDS, SIGMA_WINDOW, Stat};
 use super::matrix::{EnvPhysics, Table};
 use super::paper::Paper;
+use piper_learner::config::Algo;
 use std::fmt::Write;
 
 /// What the header says about the invocation.
@@ -104,9 +105,15 @@ fn paper_value(p: &Paper, c: &Cell, metric: &str) -> String {
         })
 }
 
+/// An algorithm's display name ([`Algo::label`]) from its results-file name.
+pub fn algo_label(name: &str) -> String {
+    name.parse::<Algo>()
+        .map_or_else(|_| name.to_uppercase(), |a| a.label().to_string())
+}
+
 fn row_label(c: &Cell) -> String {
     match c.table {
-        Table::Reach => format!("{} ({})", c.algo.to_uppercase(), c.task),
+        Table::Reach => format!("{} ({})", algo_label(&c.algo), c.task),
         Table::Contact => {
             let in_paper = c
                 .algo
@@ -117,7 +124,7 @@ fn row_label(c: &Cell) -> String {
             } else {
                 " (not in the paper's table)"
             };
-            format!("{} {}{mark}", c.algo.to_uppercase(), c.task)
+            format!("{} {}{mark}", algo_label(&c.algo), c.task)
         }
     }
 }
@@ -270,7 +277,7 @@ fn comparisons(out: &mut String, cmps: &[&Comparison]) {
         let label = if c.task == "all" {
             "all rows (stratified)".to_string()
         } else {
-            format!("{} {}", c.algo.to_uppercase(), c.task)
+            format!("{} {}", algo_label(&c.algo), c.task)
         };
         comparison_row(out, &label, c);
     }
