@@ -159,13 +159,21 @@ fn learner(algo: Algo) -> Learner {
 }
 
 fn learner_on(algo: Algo, device: ComputeDevice) -> Learner {
-    learner_with(algo, device, 1)
+    learner_with(algo, device, 1, None)
 }
 
-/// The test learner; `crossq_quantiles` > 1 gives CrossQ TQC's critics.
-fn learner_with(algo: Algo, device: ComputeDevice, crossq_quantiles: usize) -> Learner {
+/// The test learner; `crossq_quantiles` > 1 gives CrossQ TQC's critics,
+/// `crossq_renorm = Some(w)` batch renormalisation after w critic updates.
+fn learner_with(
+    algo: Algo,
+    device: ComputeDevice,
+    crossq_quantiles: usize,
+    crossq_renorm: Option<u64>,
+) -> Learner {
     let mut cfg = TrainConfig::default();
     cfg.crossq.n_quantiles = crossq_quantiles;
+    cfg.crossq.batch_renorm = crossq_renorm.is_some();
+    cfg.crossq.renorm_warmup = crossq_renorm.unwrap_or_default();
     cfg.net.device = device;
     cfg.run.algo = algo;
     cfg.run.seed = 11;
@@ -188,10 +196,15 @@ fn learner_with(algo: Algo, device: ComputeDevice, crossq_quantiles: usize) -> L
 
 #[test]
 fn every_algorithm_updates_finitely_and_resumes_exactly() {
-    // Every algorithm, and CrossQ with TQC's quantile critics.
-    let cases = Algo::ALL.iter().map(|&a| (a, 1)).chain([(Algo::Crossq, 5)]);
-    for (algo, quantiles) in cases {
-        let learner = |algo| learner_with(algo, ComputeDevice::Cpu, quantiles);
+    // Every algorithm, CrossQ with TQC's quantile critics, and CrossQ with
+    // batch renormalisation from its 50th critic update (before the
+    // checkpoint, about 100 updates in).
+    let cases = Algo::ALL
+        .iter()
+        .map(|&a| (a, 1, None))
+        .chain([(Algo::Crossq, 5, None), (Algo::Crossq, 1, Some(50))]);
+    for (algo, quantiles, renorm) in cases {
+        let learner = |algo| learner_with(algo, ComputeDevice::Cpu, quantiles, renorm);
         let mut l = learner(algo);
         let w0 = l.policy_weights();
         for t in episodes(4, 0) {
@@ -205,7 +218,8 @@ fn every_algorithm_updates_finitely_and_resumes_exactly() {
 
         // Checkpoint, continue both copies by the same data: bit-identical.
         let dir = std::env::temp_dir().join(format!(
-            "piper-ckpt-{algo}-{quantiles}-{}",
+            "piper-ckpt-{algo}-{quantiles}-{}-{}",
+            renorm.is_some(),
             std::process::id()
         ));
         l.save(&dir).expect("save");
@@ -239,6 +253,27 @@ fn every_algorithm_updates_finitely_and_resumes_exactly() {
         );
         let _ = std::fs::remove_dir_all(&dir);
     }
+}
+
+/// `crossq.batch_renorm` changes CrossQ's updates once `renorm_warmup`
+/// critic updates are done, and not before.
+#[test]
+fn crossq_batch_renormalisation_starts_after_its_warmup() {
+    let trained = |renorm: Option<u64>| {
+        let mut l = learner_with(Algo::Crossq, ComputeDevice::Cpu, 1, renorm);
+        for t in episodes(4, 0) {
+            l.ingest(&t).expect("valid");
+        }
+        l.train(u64::MAX).expect("trained");
+        l.policy_weights()
+    };
+    let plain = trained(None);
+    assert_eq!(
+        trained(Some(1_000_000)),
+        plain,
+        "renormalisation before its warmup"
+    );
+    assert_ne!(trained(Some(50)), plain, "renormalisation after 50 updates");
 }
 
 /// The learner on burn's wgpu backend (a build with `--features gpu`)

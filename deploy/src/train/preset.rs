@@ -64,6 +64,11 @@ pub fn resolve(task: &str, algo: Algo, preset: &str) -> Result<TrainConfig> {
                 anyhow!("--preset {path}: not zoo, reduced or a readable file ({e})")
             })?;
             let user: toml::Table = toml::from_str(&text).map_err(|e| anyhow!("{path}: {e}"))?;
+            // Keys and types checked on the file itself, so that an error
+            // points at its own line (the merged text below has others).
+            if let Err(e) = toml::from_str::<TrainConfig>(&text) {
+                bail!("{path}: {e}");
+            }
             merge(&mut merged, user);
         }
     }
@@ -137,10 +142,11 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("piper-preset-{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("tmp");
         let f = dir.join("mine.toml");
-        std::fs::write(&f, "[off_policy]\nbatchsize = 3\n").expect("write");
+        std::fs::write(&f, "# mine\n\n[off_policy]\nbatchsize = 3\n").expect("write");
         let err =
             resolve("FetchReach-v4", Algo::Sac, &f.display().to_string()).expect_err("unknown key");
-        assert!(format!("{err:#}").contains("batchsize"), "{err:#}");
+        let msg = format!("{err:#}");
+        assert!(msg.contains("batchsize") && msg.contains("line 4"), "{msg}");
         std::fs::write(&f, "[off_policy]\nbatch_size = 3\n").expect("write");
         let ok = resolve("FetchReach-v4", Algo::Sac, &f.display().to_string()).expect("ok");
         assert_eq!(ok.off_policy.batch_size, 3);

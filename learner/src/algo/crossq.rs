@@ -39,7 +39,7 @@ use super::{
     load_optim_as, save_module, save_optim, scalar, with_penalty,
 };
 use crate::batch::TensorBatch;
-use crate::nets::bn_critic::{BnCritics, Stats};
+use crate::nets::bn_critic::{BnCritics, Renorm, Stats};
 use crate::nets::params::flat_params;
 use crate::nets::policy::PolicyNet;
 use crate::noise::{LearnerRng, normal};
@@ -74,6 +74,13 @@ pub struct CrossqConfig {
     /// With `n_quantiles > 1`: the largest quantiles of each critic dropped
     /// from the target (TQC's d).
     pub top_quantiles_to_drop_per_net: usize,
+    /// Batch renormalisation in the critics' training passes after
+    /// `renorm_warmup` critic updates ([`crate::nets::bn_critic`], clips
+    /// [`Renorm::SBX`]), as SBX's CrossQ; `false`: batch normalisation throughout.
+    pub batch_renorm: bool,
+    /// Critic updates of plain batch normalisation before renormalisation
+    /// starts (SBX: 100 000).
+    pub renorm_warmup: u64,
 }
 
 impl Default for CrossqConfig {
@@ -88,6 +95,8 @@ impl Default for CrossqConfig {
             adam_beta1: 0.5,
             n_quantiles: 1,
             top_quantiles_to_drop_per_net: 2,
+            batch_renorm: false,
+            renorm_warmup: 100_000,
         }
     }
 }
@@ -139,9 +148,13 @@ impl Crossq {
         }
     }
 
+    /// The training passes' statistics: the batch's, renormalised once
+    /// `renorm_warmup` critic updates are done (if `batch_renorm`).
     fn stats(&self) -> Stats {
+        let renorm = self.cfg.batch_renorm && self.delay.updates() >= self.cfg.renorm_warmup;
         Stats::Batch {
             momentum: self.cfg.bn_momentum,
+            renorm: renorm.then_some(Renorm::SBX),
         }
     }
 }

@@ -281,6 +281,11 @@ impl PolicyDelay {
         self.updates.is_multiple_of(self.every)
     }
 
+    /// Critic updates counted so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
     /// Whether the next [`PolicyDelay::tick`] will return true.
     pub fn steps_next(&self) -> bool {
         (self.updates + 1).is_multiple_of(self.every)

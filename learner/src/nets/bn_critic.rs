@@ -13,6 +13,13 @@
 //! training mode on the joint batch `[(s, a); (s', a')]`, so that both halves
 //! see the same statistics, and in evaluation mode in the actor loss.
 //!
+//! Batch renormalisation (Ioffe 2017; SBX's CrossQ after a warm-up) keeps
+//! the two modes close: training mode normalises as
+//! `γ ((h − μ)/σ · r + d) + β`, with `σ = √(σ² + ε)`, `σ̄ = √(σ̄² + ε)` and
+//! the constants (no gradient) `r = clip(σ/σ̄, 1/r_max, r_max)`,
+//! `d = clip((μ − μ̄)/σ̄, −d_max, d_max)`: unclipped, that is the running
+//! statistics' normalisation `(h − μ̄)/σ̄`, with the gradient of the batch's.
+//!
 //! The layout is [`super::critic::Critics`]'s: layer `l` of all critics is
 //! one `[n, d_in, d_out]` weight and `[n, 1, d_out]` bias, and the hidden
 //! normalisations hold `[n, 1, d_out]` γ, β, μ̄, σ̄². The input normalisation
@@ -52,14 +59,34 @@ pub struct BnCritics {
     pub vars: Vec<RunningState<Tensor<3>>>,
 }
 
+/// The clips of batch renormalisation's corrections `r` and `d`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Renorm {
+    /// `r ∈ [1/r_max, r_max]`.
+    pub r_max: f64,
+    /// `d ∈ [−d_max, d_max]`.
+    pub d_max: f64,
+}
+
+impl Renorm {
+    /// SBX's CrossQ values (and Ioffe 2017's final ones): r_max 3, d_max 5.
+    pub const SBX: Renorm = Renorm {
+        r_max: 3.0,
+        d_max: 5.0,
+    };
+}
+
 /// Which statistics a forward pass normalises with.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Stats {
     /// The batch's own, and fold them into the running ones with rate `m`
-    /// (`μ̄ ← (1 − m) μ̄ + m μ`).
+    /// (`μ̄ ← (1 − m) μ̄ + m μ`); with `renorm`, corrected toward the
+    /// running ones (batch renormalisation, module docs).
     Batch {
         /// The running statistics' update rate.
         momentum: f64,
+        /// Batch renormalisation's clips (`None`: plain batch normalisation).
+        renorm: Option<Renorm>,
     },
     /// The running statistics (evaluation).
     Running,
@@ -75,11 +102,26 @@ fn normalize<const D: usize>(
     running: (&RunningState<Tensor<D>>, &RunningState<Tensor<D>>),
     stats: Stats,
 ) -> Tensor<D> {
-    let (mean, var) = match stats {
-        Stats::Batch { momentum } => {
+    let (mean, var, correction) = match stats {
+        Stats::Batch { momentum, renorm } => {
             let mean = h.clone().mean_dim(dim);
             // E[h²] − μ²: one pass fewer over the batch than E[(h − μ)²].
             let var = (h.clone().square().mean_dim(dim) - mean.clone().square()).clamp_min(0.0);
+            // r and d from the running statistics before this batch's fold.
+            let correction = renorm.map(|c| {
+                let device = h.device();
+                let run_mean = running.0.value_sync().to_device(&device);
+                let run_std = running
+                    .1
+                    .value_sync()
+                    .to_device(&device)
+                    .add_scalar(EPS)
+                    .sqrt();
+                let std = var.clone().detach().add_scalar(EPS).sqrt();
+                let r = (std / run_std.clone()).clamp(1.0 / c.r_max, c.r_max);
+                let d = ((mean.clone().detach() - run_mean) / run_std).clamp(-c.d_max, c.d_max);
+                (r.detach(), d.detach())
+            });
             let fold = |state: &RunningState<Tensor<D>>, batch: &Tensor<D>| {
                 let old = state.value_sync();
                 let new =
@@ -90,19 +132,27 @@ fn normalize<const D: usize>(
             };
             fold(running.0, &mean);
             fold(running.1, &var);
-            (mean, var)
+            (mean, var, correction)
         }
         Stats::Running => {
             let device = h.device();
             (
                 running.0.value_sync().to_device(&device),
                 running.1.value_sync().to_device(&device),
+                None,
             )
         }
     };
     // γ (h − μ)/√(σ² + ε) + β as h·s + (β − μ s), s = γ/√(σ² + ε): the
     // per-feature factors are computed once, and the batch sees two operations.
-    let scale = gamma / var.add_scalar(EPS).sqrt();
+    // Renormalised: s = γ r/√(σ² + ε) and the shift gains γ d.
+    let (scale, beta) = match correction {
+        None => (gamma / var.add_scalar(EPS).sqrt(), beta),
+        Some((r, d)) => (
+            gamma.clone() * r / var.add_scalar(EPS).sqrt(),
+            beta + gamma * d,
+        ),
+    };
     let shift = beta - mean * scale.clone();
     h * scale + shift
 }
@@ -265,7 +315,14 @@ mod tests {
         };
         let x = Tensor::<2>::random([9, 4], Distribution::Normal(1.0, 2.0), &ad);
         let a = Tensor::<2>::random([9, 2], Distribution::Default, &ad);
-        let q = c.forward(x.clone(), a.clone(), Stats::Batch { momentum: 0.25 });
+        let q = c.forward(
+            x.clone(),
+            a.clone(),
+            Stats::Batch {
+                momentum: 0.25,
+                renorm: None,
+            },
+        );
         assert_eq!(q.dims(), [2, 9, 1]);
         let xs = host(Tensor::cat(vec![x.clone(), a.clone()], 1));
         let rows: Vec<Vec<f64>> = xs
@@ -284,10 +341,77 @@ mod tests {
         // With m = 1 the running statistics become the batch's: running mode
         // then gives the batch-mode output on that batch, row by row (here
         // on a single row, where batch statistics would be degenerate).
-        let batch = c.forward(x.clone(), a.clone(), Stats::Batch { momentum: 1.0 });
+        let batch = c.forward(
+            x.clone(),
+            a.clone(),
+            Stats::Batch {
+                momentum: 1.0,
+                renorm: None,
+            },
+        );
         let row = c.forward(x.narrow(0, 3, 1), a.narrow(0, 3, 1), Stats::Running);
         assert_eq!(row.dims(), [2, 1, 1]);
         close(&host(row), &host(batch.narrow(1, 3, 1)), 1e-5);
+    }
+
+    /// Batch renormalisation's two limits: with clips that never bind it is
+    /// the running statistics' normalisation (the output of evaluation mode),
+    /// and with r_max = 1, d_max = 0 it is plain batch normalisation.
+    #[test]
+    fn batch_renormalisation_spans_running_and_batch_statistics() {
+        let ad = Device::flex().autodiff();
+        ad.seed(6);
+        let c = BnCritics::new(2, 4, 2, &[8, 6], 1, &ad);
+        let batch = |mean: f64, std: f64| {
+            (
+                Tensor::<2>::random([16, 4], Distribution::Normal(mean, std), &ad),
+                Tensor::<2>::random([16, 2], Distribution::Default, &ad),
+            )
+        };
+        // Running statistics of one batch (m = 1), then another batch.
+        let (x0, a0) = batch(1.0, 2.0);
+        c.forward(
+            x0,
+            a0,
+            Stats::Batch {
+                momentum: 1.0,
+                renorm: None,
+            },
+        );
+        let (x, a) = batch(-0.5, 0.7);
+        let frozen = |renorm| Stats::Batch {
+            momentum: 0.0,
+            renorm: Some(renorm),
+        };
+        let wide = Renorm {
+            r_max: 1e6,
+            d_max: 1e6,
+        };
+        let running = host(c.forward(x.clone(), a.clone(), Stats::Running));
+        let renormed = host(c.forward(x.clone(), a.clone(), frozen(wide)));
+        close(&renormed, &running, 1e-4);
+        let plain = host(c.forward(
+            x.clone(),
+            a.clone(),
+            Stats::Batch {
+                momentum: 0.0,
+                renorm: None,
+            },
+        ));
+        let tight = Renorm {
+            r_max: 1.0,
+            d_max: 0.0,
+        };
+        close(
+            &host(c.forward(x.clone(), a.clone(), frozen(tight))),
+            &plain,
+            1e-5,
+        );
+        // The batches differ, so the limits do too, and SBX's clips lie between.
+        let gap = |p: &[f32], q: &[f32]| p.iter().zip(q).map(|(u, v)| (u - v).abs()).sum::<f32>();
+        assert!(gap(&running, &plain) > 1e-2, "the two limits coincide");
+        let sbx = host(c.forward(x, a, frozen(Renorm::SBX)));
+        assert!(gap(&sbx, &plain) > 1e-3, "SBX's clips bind everywhere");
     }
 
     #[test]
@@ -301,12 +425,26 @@ mod tests {
         let a = Tensor::<2>::from_data(TensorData::new(vec![0.1f32, -0.3, 0.5, 0.2], [4, 1]), &ad);
         let f = |x: &[f32]| -> f64 {
             let x = Tensor::<2>::from_data(TensorData::new(x.to_vec(), [4, 3]), &ad);
-            let q = c.forward(x, a.clone(), Stats::Batch { momentum: 0.0 });
+            let q = c.forward(
+                x,
+                a.clone(),
+                Stats::Batch {
+                    momentum: 0.0,
+                    renorm: None,
+                },
+            );
             host(q.square().sum())[0] as f64
         };
         let x = Tensor::<2>::from_data(TensorData::new(x0.clone(), [4, 3]), &ad).require_grad();
         let loss = c
-            .forward(x.clone(), a.clone(), Stats::Batch { momentum: 0.0 })
+            .forward(
+                x.clone(),
+                a.clone(),
+                Stats::Batch {
+                    momentum: 0.0,
+                    renorm: None,
+                },
+            )
             .square()
             .sum();
         let g = host(x.grad(&loss.backward()).expect("grad"));
