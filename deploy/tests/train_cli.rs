@@ -201,9 +201,47 @@ fn sigterm_checkpoints_an_in_process_run() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// `piper train --inproc` of CrossQ on FetchReach, seed 1, 50 evaluation
+/// episodes every 1000 steps, into `run` (with `extra` arguments); returns
+/// the best evaluation's success.
+fn crossq_reach_best(run: &Path, steps: u64, extra: &[&std::ffi::OsStr]) -> f64 {
+    let o = Command::new(env!("CARGO_BIN_EXE_piper"))
+        .args(["train", "--inproc", "--task", "FetchReach-v4"])
+        .args([
+            "--algo",
+            "crossq",
+            "--seed",
+            "1",
+            "--steps",
+            &steps.to_string(),
+        ])
+        .args(["--eval-every", "1000", "--eval-episodes", "50"])
+        .args(extra)
+        .arg("--out")
+        .arg(run)
+        .output()
+        .expect("run piper train");
+    ok(&o);
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run.join("summary.json")).expect("summary.json"),
+    )
+    .expect("summary is JSON");
+    let best = summary["best_success"].as_f64().expect("best_success");
+    eprintln!("CrossQ FetchReach seed 1, {steps} steps {extra:?}: best success {best}");
+    best
+}
+
 /// CrossQ learns FetchReach: within 4000 steps its best evaluation (50
 /// episodes every 1000 steps) reaches 90 % success (seed 0 reached 95 % at
 /// 3000 steps in the README's run; this is seed 1, a run it was not tuned on).
+#[test]
+fn crossq_learns_fetch_reach_in_4000_steps() {
+    let out = tmp("crossq-reach");
+    let best = crossq_reach_best(&out, 4000, &[]);
+    assert!(best >= 0.9, "best success {best}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 /// `net.goal_error`: the actors (in-process workers), the learner's batches
 /// and `piper eval` all build the input `[obs, g, ag − g]`; a mismatch in any
 /// of them would leave the greedy policy at chance.
@@ -214,30 +252,8 @@ fn the_goal_error_input_learns_fetch_reach_and_evaluates() {
     let preset = out.join("preset.toml");
     std::fs::write(&preset, "[net]\ngoal_error = true\n").expect("preset");
     let run = out.join("run");
-    let o = Command::new(env!("CARGO_BIN_EXE_piper"))
-        .args([
-            "train",
-            "--inproc",
-            "--task",
-            "FetchReach-v4",
-            "--algo",
-            "crossq",
-        ])
-        .args(["--seed", "1", "--steps", "3000", "--eval-every", "1000"])
-        .args(["--eval-episodes", "50", "--preset"])
-        .arg(&preset)
-        .arg("--out")
-        .arg(&run)
-        .output()
-        .expect("run piper train");
-    ok(&o);
-    let summary: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(run.join("summary.json")).expect("summary.json"),
-    )
-    .expect("summary is JSON");
-    let best = summary["best_success"].as_f64().expect("best_success");
-    eprintln!("CrossQ FetchReach with the goal error, seed 1, 3000 steps: best {best}");
-    assert!(best >= 0.9, "best success {best}: {summary}");
+    let best = crossq_reach_best(&run, 3000, &["--preset".as_ref(), preset.as_os_str()]);
+    assert!(best >= 0.9, "best success {best}");
     let o = Command::new(env!("CARGO_BIN_EXE_piper"))
         .args(["eval", "--episodes", "20", "--run"])
         .arg(&run)
@@ -247,40 +263,5 @@ fn the_goal_error_input_learns_fetch_reach_and_evaluates() {
     let eval: serde_json::Value = serde_json::from_slice(&o.stdout).expect("eval JSON");
     let success = eval["success_rate"].as_f64().expect("success_rate");
     assert!(success >= 0.9, "piper eval: {eval}");
-    let _ = std::fs::remove_dir_all(&out);
-}
-
-#[test]
-fn crossq_learns_fetch_reach_in_4000_steps() {
-    let out = tmp("crossq-reach");
-    let o = Command::new(env!("CARGO_BIN_EXE_piper"))
-        .args([
-            "train",
-            "--inproc",
-            "--task",
-            "FetchReach-v4",
-            "--algo",
-            "crossq",
-            "--seed",
-            "1",
-            "--steps",
-            "4000",
-            "--eval-every",
-            "1000",
-            "--eval-episodes",
-            "50",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .expect("run piper train");
-    ok(&o);
-    let summary: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(out.join("summary.json")).expect("summary.json"),
-    )
-    .expect("summary is JSON");
-    let best = summary["best_success"].as_f64().expect("best_success");
-    eprintln!("CrossQ FetchReach seed 1, 4000 steps: best success {best}");
-    assert!(best >= 0.9, "best success {best}: {summary}");
     let _ = std::fs::remove_dir_all(&out);
 }
