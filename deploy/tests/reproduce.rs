@@ -184,6 +184,12 @@ fn aggregation_of_hand_made_runs_has_the_known_values() {
     assert!(report.contains("| SAC (FetchReach-v4) | PIPER λ=0 | 0 of 8 | not run | not run |"));
     assert!(report.contains("not given here"));
     assert!(report.contains("- commit: "));
+    // Hand-written configurations are not the budget's: the report says so.
+    assert!(
+        report.contains("runs whose configuration is not this budget's")
+            && report.contains("FetchReach-v4-sac-baseline-1,"),
+        "{report}"
+    );
 
     // Training into these directories would mix budgets: a clear error.
     let o = run(&args[1..], &out);
@@ -304,6 +310,10 @@ fn a_smoke_reproduction_writes_report_results_and_plots() {
         assert!(csv.starts_with(HEADER), "{csv}");
     }
     let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+    assert!(
+        !report.contains("configuration is not this budget's"),
+        "{report}"
+    );
     for s in [
         "## Table 2: FetchReach",
         "## Table 3: contact tasks, TQC+HER",

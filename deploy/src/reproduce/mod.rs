@@ -110,12 +110,25 @@ pub fn run(args: &Args) -> Result<()> {
     let read = specs
         .iter()
         .map(|s| {
-            Ok((
-                s.clone(),
-                run_dir::RunDir::read(&runs_dir.join(s.dir_name()))?,
-            ))
+            let dir = runs_dir.join(s.dir_name());
+            Ok((s.clone(), run_dir::RunDir::read(&dir)?))
         })
         .collect::<Result<Vec<_>>>()?;
+    // Runs whose configuration is not the one this budget gives their cell
+    // (an older preset, another budget, a hand-written file): aggregated as
+    // they are, but named in the report and the log, never silently mixed in.
+    let mut foreign = Vec::new();
+    for (s, run) in &read {
+        if let Some(cfg) = &run.config
+            && *cfg != s.config(args.budget)?
+        {
+            tracing::warn!(
+                run = %s.dir_name(),
+                "its configuration is not this reproduction's (another --budget or a changed preset?)"
+            );
+            foreign.push(s.dir_name());
+        }
+    }
     let agg = aggregate::aggregate(&read, args.bootstrap);
     let paper = paper::Paper::load()?;
     let commit = git_commit();
@@ -142,6 +155,7 @@ pub fn run(args: &Args) -> Result<()> {
         budget: args.budget.name().into(),
         seeds,
         resamples: args.bootstrap,
+        foreign,
     };
     let path = args.out.join("report.md");
     std::fs::write(&path, report::render(&header, &agg, &paper, &plots))

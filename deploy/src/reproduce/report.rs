@@ -23,6 +23,9 @@ pub struct Header {
     pub seeds: Vec<u64>,
     /// Bootstrap resamples.
     pub resamples: usize,
+    /// Runs whose configuration differs from what this budget gives their
+    /// cell (aggregated, and listed in the report).
+    pub foreign: Vec<String>,
 }
 
 /// A figure of the report: its table, env physics and file stem under
@@ -311,8 +314,16 @@ pub fn render(h: &Header, agg: &Aggregates, paper: &Paper, plots: &[PlotRef]) ->
     );
     let _ = writeln!(
         out,
-        "- runs: {fin} finished, {unf} unfinished, {not} not run (each a run directory under `runs/`)\n"
+        "- runs: {fin} finished, {unf} unfinished, {not} not run (each a run directory under `runs/`)"
     );
+    if !h.foreign.is_empty() {
+        let _ = writeln!(
+            out,
+            "- **runs whose configuration is not this budget's** (an older preset or another budget; aggregated as they are): {}",
+            h.foreign.join(", ")
+        );
+    }
+    out.push('\n');
     readings(&mut out, h);
     for table in [Table::Reach, Table::Contact] {
         let cells: Vec<&Cell> = agg.cells.iter().filter(|c| c.table == table).collect();
