@@ -128,12 +128,13 @@ mod tests {
     fn the_push_crossq_preset_is_the_recipe_of_its_results() {
         let file = concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../docs/results/push_crossq_energy.toml"
+            "/../docs/results/push_crossq_goal_error.toml"
         );
         let recipe = resolve("FetchPush-v4", Algo::Crossq, file).expect("recipe");
         let preset = resolve("FetchPush-v4", Algo::Crossq, "reduced").expect("preset");
         assert_eq!(preset, recipe);
         assert_eq!(preset.off_policy.energy_share, 0.5);
+        assert!(preset.net.goal_error);
         assert_eq!(preset.off_policy.demo_share, 0.0);
     }
 
