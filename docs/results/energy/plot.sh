@@ -34,6 +34,6 @@ target/release/piper plot \
   --subtitle "reduced CrossQ recipe with and without net.goal_error; 100 eval episodes / 20k steps; one line per seed; 2026-12-23/24" \
   --series "goal error, seed 43=docs/results/energy/FetchPush-v4-crossq-goalerr-43.metrics.csv" \
   --series "without, seed 43=docs/results/energy/FetchPush-v4-crossq-energy-43.metrics.csv" \
-  --series "goal error, seed 42=docs/results/energy/FetchPush-v4-crossq-goalerr-42.partial.metrics.csv" \
+  --series "goal error, seed 42=docs/results/energy/FetchPush-v4-crossq-goalerr-42.metrics.csv" \
   --series "without, seed 42=docs/results/energy/FetchPush-v4-crossq-energy-42.metrics.csv" \
   --out docs/results/energy/push-crossq-goal-error
