@@ -406,6 +406,11 @@ impl Learner {
         )
     }
 
+    /// Width of the networks' input (`net.goal_error` adds three).
+    fn input_dim(&self) -> usize {
+        policy::input_dim(self.dims.obs_dim, self.cfg.net.goal_error)
+    }
+
     /// The normaliser as the networks see it.
     pub fn input_norm(&self) -> InputNorm {
         if self.cfg.net.normalize {
@@ -417,10 +422,7 @@ impl Learner {
                 clip: self.cfg.net.obs_clip,
             }
         } else {
-            InputNorm::identity(
-                policy::input_dim(self.dims.obs_dim, self.cfg.net.goal_error),
-                self.cfg.net.goal_error,
-            )
+            InputNorm::identity(self.input_dim(), self.cfg.net.goal_error)
         }
     }
 
@@ -430,7 +432,7 @@ impl Learner {
         let n = self.input_norm();
         PolicySpec {
             kind,
-            input_dim: policy::input_dim(self.dims.obs_dim, self.cfg.net.goal_error),
+            input_dim: self.input_dim(),
             goal_error: self.cfg.net.goal_error,
             hidden: self.cfg.net.actor_hidden.clone(),
             action_dim: self.dims.action_dim,

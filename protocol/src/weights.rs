@@ -369,8 +369,12 @@ impl WeightsHeader {
                 });
             }
         }
-        for (field, got) in [("goal_error", self.goal_error), ("reserved", self.reserved)] {
-            if got > u32::from(field == "goal_error") {
+        // goal_error is a flag (0 or 1); reserved must stay 0.
+        for (field, got, max) in [
+            ("goal_error", self.goal_error, 1),
+            ("reserved", self.reserved, 0),
+        ] {
+            if got > max {
                 return Err(WeightsError::UnknownCode { field, got });
             }
         }

@@ -91,37 +91,40 @@ pub fn run(args: &Args) -> Result<()> {
         seeds: seeds.clone(),
     };
     let specs = sel.runs()?;
+    let configs = specs
+        .iter()
+        .map(|s| s.config(args.budget))
+        .collect::<Result<Vec<_>>>()?;
     let runs_dir = args.out.join("runs");
     let mut outcome = None;
     if !args.report_only {
         let jobs = specs
             .iter()
-            .map(|s| {
-                Ok(runner::Job {
-                    name: s.dir_name(),
-                    dir: runs_dir.join(s.dir_name()),
-                    config: s.config(args.budget)?,
-                })
+            .zip(&configs)
+            .map(|(s, config)| runner::Job {
+                name: s.dir_name(),
+                dir: runs_dir.join(s.dir_name()),
+                config: config.clone(),
             })
-            .collect::<Result<Vec<_>>>()?;
+            .collect::<Vec<_>>();
         let exe = std::env::current_exe().context("the path of this executable")?;
         outcome = Some(runner::run(&exe, &jobs, args.jobs)?);
     }
     let read = specs
         .iter()
         .map(|s| {
-            let dir = runs_dir.join(s.dir_name());
-            Ok((s.clone(), run_dir::RunDir::read(&dir)?))
+            Ok((
+                s.clone(),
+                run_dir::RunDir::read(&runs_dir.join(s.dir_name()))?,
+            ))
         })
         .collect::<Result<Vec<_>>>()?;
     // Runs whose configuration is not the one this budget gives their cell
     // (an older preset, another budget, a hand-written file): aggregated as
     // they are, but named in the report and the log, never silently mixed in.
     let mut foreign = Vec::new();
-    for (s, run) in &read {
-        if let Some(cfg) = &run.config
-            && *cfg != s.config(args.budget)?
-        {
+    for ((s, run), expected) in read.iter().zip(&configs) {
+        if run.config.as_ref().is_some_and(|cfg| cfg != expected) {
             tracing::warn!(
                 run = %s.dir_name(),
                 "its configuration is not this reproduction's (another --budget or a changed preset?)"
