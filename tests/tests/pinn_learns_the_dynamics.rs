@@ -1,8 +1,9 @@
-//! The residual measures physics: a PINN trained on recorded, annotated
-//! FetchReach transitions (Cartesian control, random actions) drives the
-//! torque-scaled residual of *held-out* steps, `S⁻¹(M Φ(s, a) + b − τ̄)`,
-//! far below what an untrained Φ leaves, toward the level at which the
-//! annotation closes with the observed acceleration.
+//! The residual measures physics: a PINN trained to convergence on recorded,
+//! annotated FetchReach transitions (Cartesian control, random actions)
+//! drives the torque-scaled residual of *held-out* steps,
+//! `S⁻¹(M Φ(s, a) + b − τ̄)`, from the untrained Φ's 2.7 to about 0.11,
+//! near the penalty issue's target of 0.1 (the annotation itself closes at
+//! about 0.01 with the observed acceleration).
 //! Not an algebraic identity: Φ sees only (s, a) and must learn the
 //! controller and the arm's dynamics from data.
 
@@ -105,11 +106,20 @@ fn residual_rms(physics: &Physics, b: &TensorBatch) -> f32 {
         .expect("r_norm")
 }
 
+/// Held-out steps: the last 20 episodes.
+const HELD: usize = 1000;
+/// PINN steps of 256 rows.
+const STEPS: usize = 20_000;
+/// Learning rate at the start and at the end of the cosine schedule.
+const LR: (f64, f64) = (1e-3, 1e-5);
+
 #[test]
-fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
-    let (data, stopped) = transitions(80);
-    let held_stopped = &stopped[stopped.len() - 500..];
-    let (train, held) = data.split_at(data.len() - 500);
+fn a_pinn_trained_to_convergence_closes_the_residual_on_held_out_steps() {
+    // 1000 episodes: with 80 (4000 steps) Φ fits its training steps far
+    // better than held-out ones; with 50 000 the two agree (printed below).
+    let (data, stopped) = transitions(1000);
+    let held_stopped = &stopped[stopped.len() - HELD..];
+    let (train, held) = data.split_at(data.len() - HELD);
     let stats: Vec<(f32, f32)> = (0..OBS)
         .map(|k| {
             let n = train.len() as f32;
@@ -119,11 +129,15 @@ fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
         })
         .collect();
     let d = Device::flex();
+    // β = 1 weighs the residual term of the PINN loss as the data term
+    // (the training default 0.1 gave 0.136 against 0.116 at 19 500 steps
+    // and 10 000 PINN steps of a [256, 256] Φ).
     let cfg = PhysicsConfig {
         enabled: true,
         lambda: Some(1.0),
         reach_weight: Some(0.0),
-        pinn_hidden: vec![256, 256],
+        pinn_hidden: vec![512, 512],
+        beta: 1.0,
         ..PhysicsConfig::default()
     };
     let mut physics = seeded_init(&d, 3, || {
@@ -153,7 +167,9 @@ fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
     };
     let mut x = 7u64;
     let mut out = Losses::default();
-    for i in 0..3000 {
+    for i in 0..STEPS {
+        let f = i as f64 / STEPS as f64;
+        physics.set_pinn_lr(LR.1 + 0.5 * (LR.0 - LR.1) * (1.0 + (std::f64::consts::PI * f).cos()));
         let rows: Vec<&Transition> = (0..256)
             .map(|_| {
                 x = x
@@ -165,7 +181,7 @@ fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
         let b = batch(&rows, &stats);
         let p = b.physics.clone().expect("physics");
         physics.train_pinn(&b, &p, &mut out);
-        if i % 1000 == 999 {
+        if i % 5000 == 4999 {
             println!(
                 "PINN step {}: held-out residual RMS {:.4}",
                 i + 1,
@@ -174,6 +190,8 @@ fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
         }
     }
     let after = residual_rms(&physics, &held_batch);
+    let seen: Vec<&Transition> = train[..HELD].iter().collect();
+    let fit = residual_rms(&physics, &batch(&seen, &stats));
     let rows = |want: bool| -> Vec<&Transition> {
         held.iter()
             .zip(held_stopped)
@@ -198,20 +216,21 @@ fn a_trained_pinn_shrinks_the_residual_on_held_out_steps() {
         rms_of(&free)
     );
     println!(
-        "held-out torque-scaled residual RMS: untrained Φ {before:.3}, trained Φ {after:.4}; \
-         annotation closure with q̈_obs {closure:.4} ({} train / {} held-out steps)",
+        "held-out torque-scaled residual RMS: untrained Φ {before:.3}, trained Φ {after:.4} \
+         ({fit:.4} on {HELD} of its training steps); annotation closure with q̈_obs \
+         {closure:.4} ({} train / {} held-out steps)",
         train.len(),
         held.len()
     );
-    // The penalty issue's target is the closure level (≤ 0.1). Measured
-    // 2026-12-23: 2.61 → 0.27 here (0.43 before the controller's null space
-    // kept the joints' damping, 0.25 with it and before the weld's coupled
-    // rows); the median held-out step is at 0.14, and the
-    // 5 % of steps where random actions whip the arm hold half of the
-    // squared residual. 9500 steps of data and 10 000 PINN steps: median
-    // 0.089, RMS 0.26. The PINN learns most of the dynamics but not to closure.
-    // Measured 2026-12-23 after the rapier patch: 0.262 in all; the 45 of 500
-    // held-out steps where a joint limit or a contact acts on the arm 0.60,
-    // the other 455 0.198 (a SiLU Φ: 0.244 in all).
-    assert!(after < 0.35, "trained PINN leaves {after}");
+    // Measured 2026-12-24: 2.71 → 0.109 on the 1000 held-out steps (0.075
+    // on training steps). The 925 steps without a joint limit or a contact
+    // on the arm reach 0.081; the 75 with one stay at 0.28 and hold half of
+    // the squared residual. Tried on top, within noise of it: q and q̇
+    // inputs standardised (0.105), the residual rows of joints at a limit
+    // left out (0.105); Φ trained on accelerations with the limit and
+    // contact torques taken out: far worse (a limit absorbs large torques).
+    // Before (3500 steps of data, 3000 PINN steps, [256, 256], β = 0.1,
+    // constant learning rate): 0.262.
+    assert!(after <= 0.12, "trained PINN leaves {after}");
+    assert!(after < 0.1 * before, "untrained {before}, trained {after}");
 }

@@ -25,7 +25,7 @@ use std::time::Instant;
 pub struct UpdatesArgs {
     /// Configurations: sac64 (FetchReach, [64,64], batch 256), sac256
     /// ([256,256], batch 256), tqc (FetchPush zoo: [512,512,512], batch 2048,
-    /// 2 critics x 25 quantiles), td3_64, tqc_reduced (the FetchPush reduced preset), sac_reduced (the FetchPush SAC recipe) and crossq_reduced (CrossQ at its widths and batch).
+    /// 2 critics x 25 quantiles), td3_64, tqc_reduced, sac_reduced and crossq_reduced (the FetchPush `reduced` presets of TQC, SAC and CrossQ, whole).
     #[arg(long, value_delimiter = ',', default_value = "sac64,sac256,tqc")]
     configs: Vec<String>,
     /// Timed updates per repeat (default: 300, 30 for tqc).
@@ -79,7 +79,6 @@ struct Row {
 }
 
 fn setup(name: &str) -> Result<(TrainConfig, EnvDims)> {
-    let mut cfg = TrainConfig::default();
     let reach = EnvDims {
         obs_dim: 10,
         action_dim: 4,
@@ -90,39 +89,34 @@ fn setup(name: &str) -> Result<(TrainConfig, EnvDims)> {
         obs_dim: 25,
         ..reach
     };
-    let (algo, hidden, batch, dims) = match name {
-        "sac64" => (Algo::Sac, vec![64, 64], 256, reach),
-        "sac256" => (Algo::Sac, vec![256, 256], 256, reach),
-        "td3_64" => (Algo::Td3, vec![64, 64], 256, reach),
-        "tqc" => (Algo::Tqc, vec![512, 512, 512], 2048, push),
-        "tqc_reduced" => {
-            // Whatever the FetchPush reduced preset says.
-            let p = crate::train::preset::resolve("FetchPush-v4", Algo::Tqc, "reduced")?;
-            (
-                Algo::Tqc,
-                p.net.critic_hidden,
-                p.off_policy.batch_size,
-                push,
-            )
-        }
-        "sac_reduced" | "crossq_reduced" => {
-            // The FetchPush SAC recipe's widths and batch; CrossQ with the same.
-            let p = crate::train::preset::resolve("FetchPush-v4", Algo::Sac, "reduced")?;
-            let algo = if name == "sac_reduced" {
-                Algo::Sac
-            } else {
-                Algo::Crossq
-            };
-            (algo, p.net.critic_hidden, p.off_policy.batch_size, push)
-        }
+    // The `*_reduced` configurations are the FetchPush `reduced` presets as
+    // `piper train --preset reduced` runs them (networks, batch, replay,
+    // CrossQ's goal-error inputs); the others set widths and batch alone.
+    let reduced = |algo: Algo| -> Result<(TrainConfig, EnvDims)> {
+        let mut cfg = crate::train::preset::resolve("FetchPush-v4", algo, "reduced")?;
+        cfg.run.algo = algo;
+        Ok((cfg, push))
+    };
+    let sized = |algo: Algo, hidden: Vec<usize>, batch: usize, dims: EnvDims| {
+        let mut cfg = TrainConfig::default();
+        cfg.run.algo = algo;
+        cfg.net.actor_hidden = hidden.clone();
+        cfg.net.critic_hidden = hidden;
+        cfg.off_policy.batch_size = batch;
+        (cfg, dims)
+    };
+    let (mut cfg, dims) = match name {
+        "sac64" => sized(Algo::Sac, vec![64, 64], 256, reach),
+        "sac256" => sized(Algo::Sac, vec![256, 256], 256, reach),
+        "td3_64" => sized(Algo::Td3, vec![64, 64], 256, reach),
+        "tqc" => sized(Algo::Tqc, vec![512, 512, 512], 2048, push),
+        "tqc_reduced" => reduced(Algo::Tqc)?,
+        "sac_reduced" => reduced(Algo::Sac)?,
+        "crossq_reduced" => reduced(Algo::Crossq)?,
         other => bail!(
             "unknown config '{other}' (sac64, sac256, td3_64, tqc, tqc_reduced, sac_reduced, crossq_reduced)"
         ),
     };
-    cfg.run.algo = algo;
-    cfg.net.actor_hidden = hidden.clone();
-    cfg.net.critic_hidden = hidden;
-    cfg.off_policy.batch_size = batch;
     cfg.off_policy.learning_starts = 0;
     cfg.off_policy.buffer_size = 200_000;
     Ok((cfg, dims))
@@ -284,7 +278,7 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
                 algo: cfg.run.algo.to_string(),
                 hidden: cfg.net.actor_hidden.clone(),
                 batch: cfg.off_policy.batch_size,
-                input_dim: dims.obs_dim + 3,
+                input_dim: piper_protocol::policy::input_dim(dims.obs_dim, cfg.net.goal_error),
                 ms_per_update: ms.clone(),
                 median_ms: median,
                 cpu_ms_per_update: cpu.clone(),

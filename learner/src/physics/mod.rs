@@ -425,6 +425,11 @@ impl Physics {
         self.pinn_plain = self.pinn.valid();
     }
 
+    /// Sets the PINN's learning rate (a schedule, e.g. for offline training).
+    pub fn set_pinn_lr(&mut self, lr: f64) {
+        self.cfg.pinn_lr = lr;
+    }
+
     /// λ(t).
     pub fn lambda_now(&self) -> f32 {
         let w = self.cfg.warmup_updates;
