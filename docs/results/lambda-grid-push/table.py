@@ -1,0 +1,61 @@
+"""The FetchPush λ grid of PIPER-CrossQ+HER from the run files committed here:
+`lam-<λ>-42.metrics.csv` (each run's metrics.csv; `.partial` while a run is
+unfinished). λ = 0 reads the baseline run `../energy/FetchPush-v4-crossq-goalerr-42.metrics.csv`
+(the same preset without --physics: PIPER at λ = 0 adds exactly 0).
+
+Runs: `sh docs/results/lambda-grid-push/run.sh PIPER RUNS_DIR` (seed 42,
+160k env steps, `--algo crossq --preset reduced`, Gymnasium physics, no
+demonstrations, 100 evaluation episodes every 20k steps).
+Usage (repo root): python3 docs/results/lambda-grid-push/table.py
+"""
+import csv, os, statistics
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+LAMBDAS = ["0", "0.001", "0.005", "0.01", "0.05", "0.1"]
+BUDGET = 160000
+BASELINE = os.path.join(HERE, "..", "energy", "FetchPush-v4-crossq-goalerr-42.metrics.csv")
+
+
+def load(lam):
+    if lam == "0":
+        return BASELINE, False
+    for name, partial in ((f"lam-{lam}-42.metrics.csv", False), (f"lam-{lam}-42.partial.metrics.csv", True)):
+        path = os.path.join(HERE, name)
+        if os.path.exists(path):
+            return path, partial
+    return None, None
+
+
+def num(r, col):
+    try:
+        return float(r[col])
+    except (KeyError, ValueError, TypeError):
+        return None
+
+
+def mean_of(rows, col):
+    xs = [x for x in (num(r, col) for r in rows) if x is not None]
+    return statistics.mean(xs) if xs else None
+
+
+steps = list(range(20000, BUDGET + 1, 20000))
+print("| λ | run | " + " | ".join(f"{s // 1000}k" for s in steps)
+      + " | first ≥ 0.9 | final distance (mm) | λ·L_phys / abs(actor loss) | r_norm at the end | wall (s) |")
+print("|---|---|" + "---|" * len(steps) + "---|---|---|---|---|")
+for lam in LAMBDAS:
+    path, partial = load(lam)
+    if path is None:
+        print(f"| {lam} | not run |" + " |" * len(steps) + " | | | | |")
+        continue
+    rows = [r for r in csv.DictReader(open(path)) if int(r["env_steps"]) <= BUDGET]
+    by = {int(r["env_steps"]): r for r in rows}
+    cells = [f"{float(by[s]['success_rate']):.2f}" if s in by else "–" for s in steps]
+    first = next((int(r["env_steps"]) for r in rows if float(r["success_rate"]) >= 0.9), None)
+    last = rows[-1]
+    fmt = lambda x, f: "–" if x is None else f.format(x)
+    kind = "baseline" if lam == "0" else ("partial" if partial else "finished")
+    print(f"| {lam} | {kind}, to {int(last['env_steps']) // 1000}k | " + " | ".join(cells)
+          + f" | {fmt(first, '{}') if first is not None else '> ' + str(int(last['env_steps']))} "
+          f"| {fmt(num(last, 'final_distance_mm'), '{:.1f}')} "
+          f"| {fmt(mean_of(rows, 'phys_ratio'), '{:.2g}')} | {fmt(num(last, 'r_norm'), '{:.3f}')} "
+          f"| {fmt(num(last, 'wall_s'), '{:.0f}')} |")
