@@ -417,6 +417,8 @@ pub struct Selection {
     pub algos: Option<Vec<Algo>>,
     /// Env physics (`None`: each table's settings).
     pub env: Option<Vec<EnvPhysics>>,
+    /// Tasks (`None`: every row's); Gymnasium ids, e.g. `FetchPush-v4`.
+    pub tasks: Option<Vec<String>>,
     /// Seeds.
     pub seeds: Vec<u64>,
 }
@@ -440,7 +442,11 @@ impl Selection {
             .extra_rows()
             .iter()
             .filter(|(_, a)| self.algos.as_ref().is_some_and(|v| v.contains(a)));
-        paper.chain(extra).copied().collect()
+        paper
+            .chain(extra)
+            .filter(|(t, _)| self.tasks.as_ref().is_none_or(|v| v.iter().any(|x| x == t)))
+            .copied()
+            .collect()
     }
 
     /// The env physics settings of `table`.
@@ -455,6 +461,24 @@ impl Selection {
 
     /// Every run, in a fixed order (table, row, env, variant, seed).
     pub fn runs(&self) -> Result<Vec<RunSpec>> {
+        if let Some(tasks) = &self.tasks {
+            let mut known: Vec<&str> = Vec::new();
+            for (task, _) in self
+                .tables
+                .iter()
+                .flat_map(|t| t.rows().iter().chain(t.extra_rows()))
+            {
+                if !known.contains(task) {
+                    known.push(task);
+                }
+            }
+            if let Some(bad) = tasks.iter().find(|t| !known.contains(&t.as_str())) {
+                bail!(
+                    "--tasks: '{bad}' is no task of the tables chosen ({})",
+                    known.join(", ")
+                );
+            }
+        }
         let mut out = Vec::new();
         for &table in &self.tables {
             for (task, algo) in self.rows(table) {
@@ -494,12 +518,38 @@ mod tests {
     use super::*;
 
     #[test]
+    fn tasks_select_their_rows_and_an_unknown_task_is_named() {
+        let sel = |tasks: Vec<&str>| Selection {
+            tables: vec![Table::Contact],
+            variants: Some(vec![Variant::Piper]),
+            algos: Some(vec![Algo::Crossq]),
+            env: Some(vec![EnvPhysics::Gymnasium]),
+            tasks: Some(tasks.into_iter().map(String::from).collect()),
+            seeds: vec![42, 43],
+        };
+        let runs = sel(vec!["FetchPush-v4"]).runs().expect("runs");
+        assert_eq!(runs.len(), 2);
+        assert!(runs.iter().all(|r| r.task == "FetchPush-v4"));
+        let err = sel(vec!["FetchPush-v4", "FetchPsh-v4"])
+            .runs()
+            .expect_err("unknown task");
+        let msg = format!("{err}");
+        assert!(
+            msg.contains("'FetchPsh-v4'") && msg.contains("FetchSlide-v4"),
+            "{msg}"
+        );
+        // A task of another table is unknown to this one.
+        assert!(sel(vec!["FetchReach-v4"]).runs().is_err());
+    }
+
+    #[test]
     fn sac_joins_table_3_only_when_asked_and_runs_the_recipe_at_cpu() {
         let sel = |algos: Option<Vec<Algo>>| Selection {
             tables: vec![Table::Contact],
             variants: None,
             algos,
             env: None,
+            tasks: None,
             seeds: vec![42],
         };
         let default: Vec<Algo> = sel(None).rows(Table::Contact).iter().map(|r| r.1).collect();

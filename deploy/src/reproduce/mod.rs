@@ -47,6 +47,10 @@ pub struct Args {
     /// Only these env physics settings (contact: gymnasium, paper).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub env_physics: Option<Vec<EnvPhysics>>,
+    /// Only these tasks' rows (Gymnasium ids: FetchReach-v4, FetchReachDense-v4,
+    /// FetchPush-v4, FetchSlide-v4, FetchPickAndPlace-v4).
+    #[arg(long, value_delimiter = ',')]
+    pub tasks: Option<Vec<String>>,
     /// Output directory (runs/, report.md, results.json, plots/).
     #[arg(long)]
     pub out: PathBuf,
@@ -88,6 +92,7 @@ pub fn run(args: &Args) -> Result<()> {
         variants: args.variants.clone(),
         algos: args.algos.clone(),
         env: args.env_physics.clone(),
+        tasks: args.tasks.clone(),
         seeds: seeds.clone(),
     };
     let specs = sel.runs()?;
