@@ -1,7 +1,9 @@
 """The FetchPush λ grid of PIPER-CrossQ+HER from the run files committed here:
 `lam-<λ>-42.metrics.csv` (each run's metrics.csv; `.partial` while a run is
 unfinished). λ = 0 reads the baseline run `../energy/FetchPush-v4-crossq-goalerr-42.metrics.csv`
-(the same preset without --physics: PIPER at λ = 0 adds exactly 0).
+(the same preset without --physics: PIPER at λ = 0 adds exactly 0), and
+λ = 0.005 (the default), when it has no file here, the first 160k steps of
+Table 3's PIPER-CrossQ FetchPush run, `docs/reproduction/runs/FetchPush-v4-crossq-piper-42/`.
 
 Runs: `sh docs/results/lambda-grid-push/run.sh PIPER RUNS_DIR` (seed 42,
 160k env steps, `--algo crossq --preset reduced`, Gymnasium physics, no
@@ -14,6 +16,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 LAMBDAS = ["0", "0.001", "0.005", "0.01", "0.05", "0.1"]
 BUDGET = 160000
 BASELINE = os.path.join(HERE, "..", "energy", "FetchPush-v4-crossq-goalerr-42.metrics.csv")
+TABLE3 = os.path.join(HERE, "..", "..", "reproduction", "runs", "FetchPush-v4-crossq-piper-42")
 
 
 def load(lam):
@@ -23,6 +26,10 @@ def load(lam):
         path = os.path.join(HERE, name)
         if os.path.exists(path):
             return path, partial
+    if lam == "0.005" and os.path.exists(os.path.join(TABLE3, "metrics.csv")):
+        summary = os.path.join(TABLE3, "summary.json")
+        done = os.path.exists(summary) and '"interrupted"' not in open(summary).read()
+        return os.path.join(TABLE3, "metrics.csv"), not done
     return None, None
 
 
