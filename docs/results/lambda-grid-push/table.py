@@ -60,6 +60,7 @@ for lam in LAMBDAS:
     first = next((int(r["env_steps"]) for r in rows if float(r["success_rate"]) >= 0.9), None)
     last = rows[-1]
     fmt = lambda x, f: "–" if x is None else f.format(x)
+    partial = partial and int(last["env_steps"]) < BUDGET
     kind = "baseline" if lam == "0" else ("partial" if partial else "finished")
     print(f"| {lam} | {kind}, to {int(last['env_steps']) // 1000}k | " + " | ".join(cells)
           + f" | {fmt(first, '{}') if first is not None else '> ' + str(int(last['env_steps']))} "
