@@ -13,6 +13,10 @@ Failure kinds (first that applies):
 A histogram of the final object-goal distance (1 cm bins) follows, with the
 successes and failures counted separately: a policy that stops the object at
 the edge of the success radius shows a pile-up just inside and just outside it.
+Then success by where the goal is (on the table, or in the air: more than
+1 cm above the object's start, as PickAndPlace samples half of its goals) and
+by whether the object was lifted (more than 2 cm above its start): a policy
+that pushes but never grasps solves the table goals alone.
 """
 import argparse
 import json
@@ -33,9 +37,13 @@ def main():
     table_top = rec["table"]["center"][2] + rec["table"]["half_size"][2]
     kinds = Counter()
     final = []
+    goals = Counter()
     for e in rec["episodes"]:
         st = e["steps"]
         o0 = st[0]["object"]
+        air = st[0]["goal"][2] > o0[2] + 0.01
+        lifted = max(s["object"][2] for s in st) > o0[2] + 0.02
+        goals[("in the air" if air else "on the table", lifted, bool(e["success"]))] += 1
         d_end = math.dist(st[-1]["object"], st[-1]["goal"])
         final.append((d_end, bool(e["success"])))
         if e["success"]:
@@ -60,6 +68,15 @@ def main():
     for b in range(16):
         label = f"{b:2d}-{b + 1:2d}" if b < 15 else "15+  "
         print(f"  {label} {bins_s[b]:3d} {'#' * bins_s[b]:<40} | {bins_f[b]:3d} {'#' * bins_f[b]}")
+    print("success by goal (lifted = object > 2 cm above its start at some step):")
+    for where in ("on the table", "in the air"):
+        n_g = sum(v for (w, _, _), v in goals.items() if w == where)
+        if n_g == 0:
+            continue
+        ok = sum(v for (w, _, s), v in goals.items() if w == where and s)
+        up = sum(v for (w, l, _), v in goals.items() if w == where and l)
+        up_ok = goals[(where, True, True)]
+        print(f"  goal {where}: {n_g} episodes, success {ok}, lifted {up} (of them successes {up_ok})")
 
 
 if __name__ == "__main__":
