@@ -114,9 +114,10 @@ const STEPS: usize = 20_000;
 const LR: (f64, f64) = (1e-3, 1e-5);
 
 #[test]
-fn a_pinn_trained_to_convergence_closes_the_residual_on_held_out_steps() {
+fn a_pinn_trained_to_convergence_shrinks_the_residual_on_held_out_steps() {
     // 1000 episodes: with 80 (4000 steps) Φ fits its training steps far
-    // better than held-out ones; with 50 000 the two agree (printed below).
+    // better than held-out ones (0.074 against 0.26); with 49 000 the gap
+    // narrows to 0.075 against 0.109 (both printed below).
     let (data, stopped) = transitions(1000);
     let held_stopped = &stopped[stopped.len() - HELD..];
     let (train, held) = data.split_at(data.len() - HELD);

@@ -20,17 +20,17 @@ TABLE3 = os.path.join(HERE, "..", "..", "reproduction", "runs", "FetchPush-v4-cr
 
 
 def load(lam):
+    """The metrics file of λ's run, or None."""
     if lam == "0":
-        return BASELINE, False
-    for name, partial in ((f"lam-{lam}-42.metrics.csv", False), (f"lam-{lam}-42.partial.metrics.csv", True)):
+        return BASELINE
+    for name in (f"lam-{lam}-42.metrics.csv", f"lam-{lam}-42.partial.metrics.csv"):
         path = os.path.join(HERE, name)
         if os.path.exists(path):
-            return path, partial
-    if lam == "0.005" and os.path.exists(os.path.join(TABLE3, "metrics.csv")):
-        summary = os.path.join(TABLE3, "summary.json")
-        done = os.path.exists(summary) and '"interrupted"' not in open(summary).read()
-        return os.path.join(TABLE3, "metrics.csv"), not done
-    return None, None
+            return path
+    table3 = os.path.join(TABLE3, "metrics.csv")
+    if lam == "0.005" and os.path.exists(table3):
+        return table3
+    return None
 
 
 def num(r, col):
@@ -50,7 +50,7 @@ print("| λ | run | " + " | ".join(f"{s // 1000}k" for s in steps)
       + " | first ≥ 0.9 | final distance (mm) | λ·L_phys / abs(actor loss) | r_norm at the end | wall (s) |")
 print("|---|---|" + "---|" * len(steps) + "---|---|---|---|---|")
 for lam in LAMBDAS:
-    path, partial = load(lam)
+    path = load(lam)
     if path is None:
         print(f"| {lam} | not run |" + " |" * len(steps) + " | | | | |")
         continue
@@ -60,8 +60,9 @@ for lam in LAMBDAS:
     first = next((int(r["env_steps"]) for r in rows if float(r["success_rate"]) >= 0.9), None)
     last = rows[-1]
     fmt = lambda x, f: "–" if x is None else f.format(x)
-    partial = partial and int(last["env_steps"]) < BUDGET
-    kind = "baseline" if lam == "0" else ("partial" if partial else "finished")
+    # A run is complete for the grid once it reached the grid's budget.
+    done = int(last["env_steps"]) >= BUDGET
+    kind = "baseline" if lam == "0" else ("finished" if done else "partial")
     print(f"| {lam} | {kind}, to {int(last['env_steps']) // 1000}k | " + " | ".join(cells)
           + f" | {fmt(first, '{}') if first is not None else '> ' + str(int(last['env_steps']))} "
           f"| {fmt(num(last, 'final_distance_mm'), '{:.1f}')} "
