@@ -1,9 +1,9 @@
 //! The residual measures physics: a PINN trained to convergence on recorded,
 //! annotated FetchReach transitions (Cartesian control, random actions)
 //! drives the torque-scaled residual of *held-out* steps,
-//! `S⁻¹(M Φ(s, a) + b − τ̄)`, from the untrained Φ's 2.7 to about 0.11,
-//! near the penalty issue's target of 0.1 (the annotation itself closes at
-//! about 0.01 with the observed acceleration).
+//! `S⁻¹(M Φ(s, a) + b − τ̄)`, from the untrained Φ's 2.6 to below the
+//! penalty issue's target of 0.1 (the annotation itself closes at about
+//! 0.014 with the observed acceleration).
 //! Not an algebraic identity: Φ sees only (s, a) and must learn the
 //! controller and the arm's dynamics from data.
 
@@ -106,19 +106,21 @@ fn residual_rms(physics: &Physics, b: &TensorBatch) -> f32 {
         .expect("r_norm")
 }
 
-/// Held-out steps: the last 20 episodes.
-const HELD: usize = 1000;
+/// Recorded episodes of 50 steps.
+const EPISODES: u64 = 2000;
+/// Held-out steps: the last 100 episodes.
+const HELD: usize = 5000;
 /// PINN steps of 256 rows.
-const STEPS: usize = 20_000;
+const STEPS: usize = 40_000;
 /// Learning rate at the start and at the end of the cosine schedule.
 const LR: (f64, f64) = (1e-3, 1e-5);
 
 #[test]
 fn a_pinn_trained_to_convergence_shrinks_the_residual_on_held_out_steps() {
-    // 1000 episodes: with 80 (4000 steps) Φ fits its training steps far
-    // better than held-out ones (0.074 against 0.26); with 49 000 the gap
-    // narrows to 0.075 against 0.109 (both printed below).
-    let (data, stopped) = transitions(1000);
+    // With 80 episodes (4000 steps) Φ fits its training steps far better
+    // than held-out ones (0.074 against 0.26); with 1900 episodes the gap
+    // is smaller (both printed below).
+    let (data, stopped) = transitions(EPISODES);
     let held_stopped = &stopped[stopped.len() - HELD..];
     let (train, held) = data.split_at(data.len() - HELD);
     let stats: Vec<(f32, f32)> = (0..OBS)
@@ -223,15 +225,19 @@ fn a_pinn_trained_to_convergence_shrinks_the_residual_on_held_out_steps() {
         train.len(),
         held.len()
     );
-    // Measured 2026-12-24: 2.71 → 0.109 on the 1000 held-out steps (0.075
-    // on training steps). The 925 steps without a joint limit or a contact
-    // on the arm reach 0.081; the 75 with one stay at 0.28 and hold half of
-    // the squared residual. Tried on top, within noise of it: q and q̇
-    // inputs standardised (0.105), the residual rows of joints at a limit
-    // left out (0.105); Φ trained on accelerations with the limit and
-    // contact torques taken out: far worse (a limit absorbs large torques).
+    // Measured 2026-12-24: 2.645 → 0.0950 on the 5000 held-out
+    // steps (0.054 on 5000 training steps). The 4636 steps without a joint
+    // limit or a contact on the arm reach 0.059; the 364 with one stay at
+    // 0.28 and hold two thirds of the squared residual. The same Φ with
+    // half the data (1000 episodes) and half the PINN steps: 0.109 on
+    // 1000 held-out steps; 2000 episodes and 20 000 steps: 0.112 on these
+    // 5000, still underfitting (0.100 on 1000 training steps). Tried on top
+    // of the smaller setting, within noise of it: q and q̇ inputs
+    // standardised (0.105), the residual rows of joints at a limit left
+    // out (0.105); Φ trained on accelerations with the limit and contact
+    // torques taken out: far worse (a limit absorbs large torques).
     // Before (3500 steps of data, 3000 PINN steps, [256, 256], β = 0.1,
     // constant learning rate): 0.262.
-    assert!(after <= 0.12, "trained PINN leaves {after}");
+    assert!(after <= 0.1, "trained PINN leaves {after} (target 0.1)");
     assert!(after < 0.1 * before, "untrained {before}, trained {after}");
 }
