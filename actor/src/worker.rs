@@ -40,6 +40,10 @@ pub struct WorkerConfig {
     /// The probability that an episode is a scripted demonstration
     /// (Cartesian control only; 0 = never, and no draw is made for it).
     pub demo_share: f32,
+    /// The share of episodes that start with the object held
+    /// ([`crate::env::fetch::ResetOverrides::grasped`]; PickAndPlace only;
+    /// decided by the episode's seed).
+    pub grasped_share: f32,
 }
 
 /// σ of the Gaussian noise on a demonstration's actions.
@@ -57,6 +61,9 @@ pub struct WorkerStats {
     /// Of which scripted demonstrations.
     #[serde(default)]
     pub demos: u64,
+    /// Of which started with the object held.
+    #[serde(default)]
+    pub grasped: u64,
     /// Episodes abandoned because the simulation diverged (a physics
     /// blow-up; not counted in `episodes`, nothing of them recorded).
     #[serde(default)]
@@ -90,6 +97,8 @@ pub struct ActorWorker {
     actions: Vec<Vec<f64>>,
     /// Per environment: the scripted controller driving its episode, if any.
     demo: Vec<Option<Scripted>>,
+    /// Per environment: whether the episode being stepped started grasped.
+    grasped: Vec<bool>,
 }
 
 /// The episode base seed of actor `actor` in a run seeded `seed`.
@@ -108,6 +117,7 @@ impl ActorWorker {
             )));
         }
         let mut envs = VecEnv::new(&cfg.env, cfg.n_envs)?;
+        envs.set_grasped_share(f64::from(cfg.grasped_share))?;
         let obs = envs.reset(actor_seed(cfg.seed, cfg.actor))?;
         let a = envs.envs().first().map_or(0, |e| e.action_dim());
         Ok(ActorWorker {
@@ -123,6 +133,7 @@ impl ActorWorker {
             action32: vec![0.0; a],
             actions: vec![vec![0.0; a]; cfg.n_envs],
             demo: (0..cfg.n_envs).map(|_| None).collect(),
+            grasped: vec![false; cfg.n_envs],
             cfg,
         })
     }
@@ -236,6 +247,7 @@ impl ActorWorker {
     /// Steps every environment once and appends their records to `out`.
     pub fn step(&mut self, out: &mut Vec<Transition>) -> Result<(), WorkerError> {
         self.choose_actions()?;
+        self.grasped.copy_from_slice(self.envs.grasped());
         let (actor, version) = (self.cfg.actor, self.version);
         let obs = &self.obs;
         let actions = &self.actions;
@@ -279,6 +291,7 @@ impl ActorWorker {
                 Some(first) => {
                     self.stats.episodes += 1;
                     self.stats.demos += u64::from(self.demo[i].is_some());
+                    self.stats.grasped += u64::from(self.grasped[i]);
                     self.stats.successes += u64::from(outcome.is_success);
                     self.obs[i] = first;
                 }
@@ -353,6 +366,7 @@ mod tests {
             action_noise: 0.0,
             random_eps,
             demo_share,
+            grasped_share: 0.0,
         })
         .expect("worker");
         let spec = PolicySpec {
@@ -418,7 +432,50 @@ mod tests {
             action_noise: 0.0,
             random_eps: 0.0,
             demo_share: 0.5,
+            grasped_share: 0.0,
         });
         assert!(err.is_err());
+    }
+
+    #[test]
+    fn a_grasped_share_starts_that_share_of_episodes_with_the_object_held() {
+        let cfg = |task: &str, grasped_share| WorkerConfig {
+            actor: 0,
+            n_envs: 2,
+            env: EnvConfig {
+                task: task.parse().expect("task id"),
+                control: ControlMode::Cartesian,
+                preset: Preset::Gymnasium,
+            },
+            seed: 3,
+            action_noise: 0.0,
+            random_eps: 0.0,
+            demo_share: 0.0,
+            grasped_share,
+        };
+        let mut w = ActorWorker::new(cfg("FetchPickAndPlace-v4", 0.5)).expect("worker");
+        let mut out = Vec::new();
+        for _ in 0..50 * 20 {
+            w.step(&mut out).expect("step");
+        }
+        // Before the first weights the actions are uniform; the object of a
+        // grasped start begins at the grip site, in the air.
+        let starts: Vec<&Transition> = out.iter().filter(|t| t.step == 0).collect();
+        let held = starts
+            .iter()
+            .filter(|t| {
+                let (g, o) = (&t.obs[..3], &t.achieved_goal);
+                (0..3).all(|k| (g[k] - o[k]).abs() < 1e-6)
+            })
+            .count();
+        assert_eq!(starts.len(), 40);
+        assert_eq!(held as u64, w.stats().grasped, "counted as started");
+        assert!((10..=30).contains(&held), "about half of 40: {held}");
+        // Tasks without a gripper that opens refuse it, naming the task.
+        let err = ActorWorker::new(cfg("FetchPush-v4", 0.5))
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(err.contains("FetchPush-v4"), "{err}");
     }
 }

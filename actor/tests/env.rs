@@ -135,6 +135,7 @@ fn overrides_replay_a_case() {
             &ResetOverrides {
                 goal: Some(goal),
                 object: Some([1.20, 0.80]),
+                ..ResetOverrides::default()
             },
         )
         .expect("reset");
@@ -147,6 +148,7 @@ fn overrides_replay_a_case() {
             &ResetOverrides {
                 goal: None,
                 object: Some([1.2, 0.8]),
+                ..ResetOverrides::default()
             },
         )
         .expect_err("no object");
@@ -298,6 +300,7 @@ fn paper_preset_object_reads_its_weight() {
             &ResetOverrides {
                 goal: None,
                 object: Some([1.15, 0.95]),
+                ..ResetOverrides::default()
             },
         )
         .expect("reset");

@@ -69,6 +69,7 @@ impl Envs {
                 &ResetOverrides {
                     goal: Some(ep.goal),
                     object: ep.object,
+                    ..ResetOverrides::default()
                 },
             )
             .expect("reset");

@@ -112,7 +112,14 @@ pub fn run(args: &Args) -> Result<()> {
             Err(e) => error_line(&format!("bad request: {e}")),
             Ok(Request::Close) => break,
             Ok(Request::Reset { seed, goal, object }) => {
-                match env.reset(seed, &ResetOverrides { goal, object }) {
+                match env.reset(
+                    seed,
+                    &ResetOverrides {
+                        goal,
+                        object,
+                        ..ResetOverrides::default()
+                    },
+                ) {
                     Ok(o) => serde_json::to_string(&obs_reply(&o, env.is_success()))?,
                     Err(e) => error_line(&e.to_string()),
                 }

@@ -149,6 +149,11 @@ pub struct OffPolicyConfig {
     /// controller (plus Gaussian noise σ 0.1) instead of the policy:
     /// demonstrations in the replay (Nair et al. 2018); 0 = off (SB3).
     pub demo_share: f32,
+    /// The share of training episodes that start with the object held
+    /// between the closed fingers (PickAndPlace only): the exploration aid
+    /// of Andrychowicz et al. 2017 (HER), who start half of them so;
+    /// evaluation episodes never do; 0 = off (SB3).
+    pub grasped_share: f32,
     /// Clip TD targets to `[−1/(1−γ), 0]`, the range of the sparse Fetch
     /// return (Plappert et al. 2018); sparse tasks only, off by default (SB3).
     pub clip_target: bool,
@@ -172,6 +177,7 @@ impl Default for OffPolicyConfig {
             her_k: 4,
             random_eps: 0.0,
             demo_share: 0.0,
+            grasped_share: 0.0,
             clip_target: false,
             energy_share: 0.0,
             energy_clip: 0.5,
@@ -284,6 +290,15 @@ impl TrainConfig {
         if !(0.0..=1.0).contains(&self.off_policy.demo_share) {
             return bad("off_policy.demo_share", "must be in [0, 1]");
         }
+        if !(0.0..=1.0).contains(&self.off_policy.grasped_share) {
+            return bad("off_policy.grasped_share", "must be in [0, 1]");
+        }
+        if self.off_policy.grasped_share > 0.0 && !self.run.task.starts_with("FetchPickAndPlace") {
+            return bad(
+                "off_policy.grasped_share",
+                "grasped starts need an object and a gripper that opens (FetchPickAndPlace)",
+            );
+        }
         if !(0.0..=1.0).contains(&self.off_policy.energy_share) {
             return bad("off_policy.energy_share", "must be in [0, 1]");
         }
@@ -373,5 +388,13 @@ mod tests {
         assert!(err.to_string().contains("off_policy.clip_target"), "{err}");
         let sparse = dense.replace("Dense", "");
         TrainConfig::from_toml(&sparse, "p").expect("clip on a sparse task");
+        let push = "[run]\ntask = \"FetchPush-v4\"\n[off_policy]\ngrasped_share = 0.5\n";
+        let err = TrainConfig::from_toml(push, "p").expect_err("grasped start on Push");
+        assert!(
+            err.to_string().contains("off_policy.grasped_share"),
+            "{err}"
+        );
+        TrainConfig::from_toml(&push.replace("Push", "PickAndPlace"), "p")
+            .expect("grasped starts on PickAndPlace");
     }
 }

@@ -144,7 +144,14 @@ impl Env {
     ) -> PyResult<ObsArrays<'py>> {
         let o = self
             .env
-            .reset(seed, &ResetOverrides { goal, object })
+            .reset(
+                seed,
+                &ResetOverrides {
+                    goal,
+                    object,
+                    ..ResetOverrides::default()
+                },
+            )
             .map_err(env_error)?;
         Ok(obs_arrays(py, &o))
     }

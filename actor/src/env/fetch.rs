@@ -76,6 +76,12 @@ pub struct ResetOverrides {
     pub goal: Option<[f64; 3]>,
     /// The object's x/y (object tasks only).
     pub object: Option<[f64; 2]>,
+    /// Start with the object held: placed at the grip site of the reset
+    /// pose, the fingers closed onto it ([`FetchEnv::reset`]). The training
+    /// aid of Andrychowicz et al. 2017 (HER, §4: half of the pick-and-place
+    /// training episodes start from a grasped state); a task with an object
+    /// and a working gripper only (PickAndPlace).
+    pub grasped: bool,
 }
 
 /// The observation dict.
@@ -191,6 +197,8 @@ pub struct FetchEnv {
     limits: [(f64, f64); N],
     /// Robot dofs that move (the leading ones): 7 with blocked fingers, else 9.
     free_dofs: usize,
+    /// The object's free joint (object tasks).
+    object_joint: Option<usize>,
 }
 
 impl FetchEnv {
@@ -328,6 +336,7 @@ impl FetchEnv {
             }),
             sub_data: Data::new(model),
             free_dofs: params.free_dofs(),
+            object_joint: model.joint("object0:joint"),
             data,
             scene,
             layout,
@@ -445,6 +454,9 @@ impl FetchEnv {
                 self.qpos[f] = 0.0;
                 self.qvel[f] = 0.0;
             }
+        }
+        if overrides.grasped {
+            self.place_in_gripper()?;
         }
         self.scene.set_state(&self.qpos, &self.qvel)?;
         self.goal = sample.goal;
@@ -696,6 +708,80 @@ impl FetchEnv {
             &self.goal,
             self.params.distance_threshold,
         );
+        Ok(())
+    }
+
+    /// Moves the object into the gripper of the reset pose in `self.qpos`:
+    /// its centre onto the grip site, at rest, and each finger slid until
+    /// its inner face touches the object's face (box geoms; the gap along
+    /// each finger's axis from the oracle's forward kinematics). The
+    /// fingers' actuators then squeeze it from the first step unless the
+    /// action opens them.
+    fn place_in_gripper(&mut self) -> Result<(), EnvError> {
+        let id = self.params.id;
+        let (Some(object), false) = (self.object_joint, self.params.block_gripper) else {
+            return Err(EnvError::Input(format!(
+                "{id}: a grasped start needs an object and a gripper that opens (PickAndPlace)"
+            )));
+        };
+        let model = &self.locked.model;
+        piper_oracle::kinematics::forward(model, &mut self.data, &self.qpos)?;
+        let grip = self.data.site_xpos[self.layout.grip_site];
+        let joint = &model.joints[object];
+        self.qpos[joint.qpos_adr..joint.qpos_adr + 3].copy_from_slice(grip.as_slice());
+        self.qvel[joint.dof_adr..joint.dof_adr + 6].fill(0.0);
+        let at = joint.qpos_adr + 3;
+        let object_rot = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            self.qpos[at],
+            self.qpos[at + 1],
+            self.qpos[at + 2],
+            self.qpos[at + 3],
+        ));
+        // Half extent of a box geom along the world direction `u`.
+        let extent = |g: usize, rot: nalgebra::UnitQuaternion<f64>, u: &Vector3<f64>| {
+            let local = (rot * model.geoms[g].quat).inverse() * u;
+            (0..3)
+                .map(|i| local[i].abs() * model.geoms[g].size[i])
+                .sum::<f64>()
+        };
+        let boxes = |body: usize| {
+            (0..model.geoms.len()).filter(move |&g| {
+                model.geoms[g].body == body
+                    && model.geoms[g].shape == piper_oracle::model::GeomShape::Box
+                    && (model.geoms[g].contype != 0 || model.geoms[g].conaffinity != 0)
+            })
+        };
+        let Some(object_geom) = boxes(joint.body).next() else {
+            return Err(EnvError::Input(format!(
+                "{id}: a grasped start needs a box geom on the object"
+            )));
+        };
+        for &adr in &self.layout.fingers {
+            let Some(j) = model.joints.iter().position(|j| j.qpos_adr == adr) else {
+                continue;
+            };
+            let fj = &model.joints[j];
+            let u = self.data.xaxis[j];
+            let body = fj.body;
+            let Some(g) = boxes(body).next() else {
+                return Err(EnvError::Input(format!(
+                    "{id}: a grasped start needs a box geom on finger body {body}"
+                )));
+            };
+            let rot = self.data.xquat[body];
+            let centre = self.data.xpos[body] + rot * model.geoms[g].pos;
+            // Inner face of the finger along its opening axis, from the grip site.
+            let face = (centre - grip).dot(&u) - extent(g, rot, &u);
+            let q = self.qpos[adr] + extent(object_geom, object_rot, &u) - face;
+            if fj.limited && !(fj.range[0]..=fj.range[1]).contains(&q) {
+                return Err(EnvError::Input(format!(
+                    "{id}: the object does not fit between the fingers (finger at {q:.4}, range {:?})",
+                    fj.range
+                )));
+            }
+            self.qpos[adr] = q;
+            self.qvel[fj.dof_adr] = 0.0;
+        }
         Ok(())
     }
 

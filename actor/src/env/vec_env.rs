@@ -9,6 +9,10 @@
 //! `max_episode_steps`, and one whose simulation diverged sits out the rest
 //! of its episode's steps before it starts the next, so that all are at an
 //! episode's first step together (where an actor can be checkpointed).
+//!
+//! Optionally a share of episodes starts with the object held
+//! ([`VecEnv::set_grasped_share`], [`ResetOverrides::grasped`]), decided by
+//! the episode's seed, so a resumed run starts the same episodes grasped.
 
 use super::fetch::{EnvConfig, EnvError, FetchEnv, Observation, ResetOverrides, StepOutcome};
 
@@ -20,6 +24,16 @@ pub fn episode_seed(base: u64, index: usize, episode: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
+}
+
+/// Whether the episode of reset seed `seed` starts grasped at `share`: a
+/// uniform draw in [0, 1) from the seed (SplitMix64 of it) below `share`.
+fn starts_grasped(seed: u64, share: f64) -> bool {
+    if share <= 0.0 {
+        return false;
+    }
+    let u = episode_seed(seed ^ 0x6772_6173_7065_6421, 0, 0) >> 11;
+    (u as f64) / ((1u64 << 53) as f64) < share
 }
 
 /// Why an environment of a [`VecEnv`] made no step.
@@ -54,6 +68,10 @@ pub struct VecEnv {
     abandoned: Vec<bool>,
     /// Per environment: steps taken (or sat out) in the current episode.
     steps: Vec<usize>,
+    /// Share of episodes that start grasped.
+    grasped_share: f64,
+    /// Per environment: whether its current episode started grasped.
+    grasped: Vec<bool>,
 }
 
 impl VecEnv {
@@ -68,7 +86,49 @@ impl VecEnv {
             episodes: vec![0; n],
             abandoned: vec![false; n],
             steps: vec![0; n],
+            grasped_share: 0.0,
+            grasped: vec![false; n],
         })
+    }
+
+    /// From the next reset on, starts this share of episodes with the
+    /// object held ([`ResetOverrides::grasped`]; PickAndPlace only).
+    pub fn set_grasped_share(&mut self, share: f64) -> Result<(), EnvError> {
+        if !(0.0..=1.0).contains(&share) {
+            return Err(EnvError::Input(format!(
+                "grasped share must be in [0, 1], got {share}"
+            )));
+        }
+        if share > 0.0
+            && let Some(e) = self.envs.first()
+            && (!e.params().has_object || e.params().block_gripper)
+        {
+            return Err(EnvError::Input(format!(
+                "grasped share {share}: {} has no object to hold in a gripper that opens \
+                 (grasped starts are for PickAndPlace)",
+                e.params().id
+            )));
+        }
+        self.grasped_share = share;
+        Ok(())
+    }
+
+    /// Per environment: whether its current episode started grasped.
+    pub fn grasped(&self) -> &[bool] {
+        &self.grasped
+    }
+
+    /// Resets environment i with `seed`, grasped or not.
+    fn reset_env(&mut self, i: usize, seed: u64) -> Result<Observation, EnvError> {
+        let grasped = starts_grasped(seed, self.grasped_share);
+        self.grasped[i] = grasped;
+        self.envs[i].reset(
+            seed,
+            &ResetOverrides {
+                grasped,
+                ..ResetOverrides::default()
+            },
+        )
     }
 
     /// Number of environments.
@@ -98,7 +158,7 @@ impl VecEnv {
         self.abandoned.fill(false);
         self.steps.fill(0);
         (0..self.envs.len())
-            .map(|i| self.envs[i].reset(episode_seed(base_seed, i, 0), &ResetOverrides::default()))
+            .map(|i| self.reset_env(i, episode_seed(base_seed, i, 0)))
             .collect()
     }
 
@@ -126,10 +186,7 @@ impl VecEnv {
         self.abandoned.fill(false);
         self.steps.fill(0);
         (0..self.envs.len())
-            .map(|i| {
-                let seed = episode_seed(base_seed, i, episodes[i]);
-                self.envs[i].reset(seed, &ResetOverrides::default())
-            })
+            .map(|i| self.reset_env(i, episode_seed(base_seed, i, episodes[i])))
             .collect()
     }
 
@@ -226,9 +283,7 @@ impl VecEnv {
         self.steps[i] = 0;
         self.episodes[i] += 1;
         let seed = episode_seed(self.base_seed, i, self.episodes[i]);
-        self.envs[i]
-            .reset(seed, &ResetOverrides::default())
-            .map(Some)
+        self.reset_env(i, seed).map(Some)
     }
 }
 
@@ -246,5 +301,19 @@ mod tests {
         }
         assert_eq!(episode_seed(42, 3, 7), episode_seed(42, 3, 7));
         assert_ne!(episode_seed(42, 3, 7), episode_seed(43, 3, 7));
+    }
+
+    #[test]
+    fn the_grasped_share_is_that_share_of_seeds() {
+        let n = 20_000;
+        let count = |share| {
+            (0..n)
+                .filter(|&k| starts_grasped(episode_seed(7, 0, k), share))
+                .count()
+        };
+        assert_eq!(count(0.0), 0);
+        assert_eq!(count(1.0), n as usize);
+        let half = count(0.5) as f64 / n as f64;
+        assert!((half - 0.5).abs() < 0.015, "{half}");
     }
 }

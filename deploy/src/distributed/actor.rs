@@ -110,6 +110,7 @@ pub fn run(args: &ActorArgs) -> Result<()> {
         action_noise: cfg.td3.action_noise,
         random_eps: cfg.off_policy.random_eps,
         demo_share: cfg.off_policy.demo_share,
+        grasped_share: cfg.off_policy.grasped_share,
     })
     .with_context(|| format!("actor {}: build the environments", args.actor_id))?;
     if args.incarnation > 0 {

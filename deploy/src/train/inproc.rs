@@ -115,6 +115,7 @@ impl InProcess {
             action_noise: cfg.td3.action_noise,
             random_eps: cfg.off_policy.random_eps,
             demo_share: cfg.off_policy.demo_share,
+            grasped_share: cfg.off_policy.grasped_share,
         };
         let (tx, arx) = mpsc::channel();
         let (atx, rx) = mpsc::channel();

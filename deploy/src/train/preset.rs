@@ -139,6 +139,21 @@ mod tests {
     }
 
     #[test]
+    fn the_grasped_pick_recipe_is_the_reduced_preset_with_grasped_starts() {
+        let file = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../docs/results/pick_crossq_grasped.toml"
+        );
+        let task = "FetchPickAndPlace-v4";
+        let mut recipe = resolve(task, Algo::Crossq, file).expect("recipe");
+        let preset = resolve(task, Algo::Crossq, "reduced").expect("preset");
+        assert_eq!(recipe.off_policy.grasped_share, 0.5);
+        assert_eq!(preset.off_policy.grasped_share, 0.0);
+        recipe.off_policy.grasped_share = 0.0;
+        assert_eq!(preset, recipe);
+    }
+
+    #[test]
     fn user_files_with_unknown_keys_are_errors() {
         let dir = std::env::temp_dir().join(format!("piper-preset-{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("tmp");
