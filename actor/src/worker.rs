@@ -352,11 +352,12 @@ mod tests {
         worker_actions("FetchReach-v4", random_eps, 0.0, 20)
     }
 
-    /// Actions of `steps` steps of a zero-policy worker on `task`.
-    fn worker_actions(task: &str, random_eps: f32, demo_share: f32, steps: usize) -> Vec<f32> {
-        let mut w = ActorWorker::new(WorkerConfig {
+    /// A Cartesian-control worker configuration on `task`, seed 3, with no
+    /// exploration knob set.
+    fn config(task: &str, n_envs: usize) -> WorkerConfig {
+        WorkerConfig {
             actor: 0,
-            n_envs: 1,
+            n_envs,
             env: EnvConfig {
                 task: task.parse().expect("task id"),
                 control: ControlMode::Cartesian,
@@ -364,9 +365,18 @@ mod tests {
             },
             seed: 3,
             action_noise: 0.0,
+            random_eps: 0.0,
+            demo_share: 0.0,
+            grasped_share: 0.0,
+        }
+    }
+
+    /// Actions of `steps` steps of a zero-policy worker on `task`.
+    fn worker_actions(task: &str, random_eps: f32, demo_share: f32, steps: usize) -> Vec<f32> {
+        let mut w = ActorWorker::new(WorkerConfig {
             random_eps,
             demo_share,
-            grasped_share: 0.0,
+            ..config(task, 1)
         })
         .expect("worker");
         let spec = PolicySpec {
@@ -440,18 +450,8 @@ mod tests {
     #[test]
     fn a_grasped_share_starts_that_share_of_episodes_with_the_object_held() {
         let cfg = |task: &str, grasped_share| WorkerConfig {
-            actor: 0,
-            n_envs: 2,
-            env: EnvConfig {
-                task: task.parse().expect("task id"),
-                control: ControlMode::Cartesian,
-                preset: Preset::Gymnasium,
-            },
-            seed: 3,
-            action_noise: 0.0,
-            random_eps: 0.0,
-            demo_share: 0.0,
             grasped_share,
+            ..config(task, 2)
         };
         let mut w = ActorWorker::new(cfg("FetchPickAndPlace-v4", 0.5)).expect("worker");
         let mut out = Vec::new();
