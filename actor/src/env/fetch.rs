@@ -78,7 +78,7 @@ pub struct ResetOverrides {
     pub object: Option<[f64; 2]>,
     /// Start with the object held: placed at the grip site of the reset
     /// pose, the fingers closed onto it ([`FetchEnv::reset`]). The training
-    /// aid of Andrychowicz et al. 2017 (HER, §4: half of the pick-and-place
+    /// aid of Andrychowicz et al. 2017 (HER: half of the pick-and-place
     /// training episodes start from a grasped state); a task with an object
     /// and a working gripper only (PickAndPlace).
     pub grasped: bool,
