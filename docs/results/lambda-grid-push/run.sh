@@ -30,4 +30,10 @@ for lam in "$@"; do
         "$bin" train --inproc --task FetchPush-v4 --algo crossq --preset reduced \
             --seed 42 --steps 160000 --lambda-phys "$lam" --out "$dir"
     fi
+    # A run stopped by a signal exits cleanly with a checkpoint: stop the
+    # grid there too, rather than starting the next λ.
+    if grep -q '"interrupted"' "$dir/summary.json"; then
+        echo "lam $lam: interrupted; rerun this script to resume it"
+        exit 1
+    fi
 done
