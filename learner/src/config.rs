@@ -293,7 +293,10 @@ impl TrainConfig {
         if !(0.0..=1.0).contains(&self.off_policy.grasped_share) {
             return bad("off_policy.grasped_share", "must be in [0, 1]");
         }
-        if self.off_policy.grasped_share > 0.0 && !self.run.task.starts_with("FetchPickAndPlace") {
+        if self.off_policy.grasped_share > 0.0
+            && !piper_protocol::fetch::TaskKind::from_task_id(&self.run.task)
+                .is_some_and(|k| k.can_start_grasped())
+        {
             return bad(
                 "off_policy.grasped_share",
                 "grasped starts need an object and a gripper that opens (FetchPickAndPlace)",

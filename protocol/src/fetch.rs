@@ -43,6 +43,18 @@ impl TaskKind {
         self != TaskKind::Reach
     }
 
+    /// Whether the fingers move (PickAndPlace); the other tasks block the
+    /// gripper closed (Gymnasium's `block_gripper`).
+    pub fn gripper_opens(self) -> bool {
+        self == TaskKind::PickAndPlace
+    }
+
+    /// Whether an episode can start with the object held between the
+    /// fingers (an object and a gripper that opens: PickAndPlace).
+    pub fn can_start_grasped(self) -> bool {
+        self.has_object() && self.gripper_opens()
+    }
+
     /// The task of a Gymnasium id, `Fetch<Task>-v4` or `Fetch<Task>Dense-v4`
     /// (exact, case-sensitive); `None` for anything else.
     pub fn from_task_id(id: &str) -> Option<TaskKind> {

@@ -719,7 +719,7 @@ impl FetchEnv {
     /// action opens them.
     fn place_in_gripper(&mut self) -> Result<(), EnvError> {
         let id = self.params.id;
-        let (Some(object), false) = (self.object_joint, self.params.block_gripper) else {
+        let (Some(object), true) = (self.object_joint, self.kind().can_start_grasped()) else {
             return Err(EnvError::Input(format!(
                 "{id}: a grasped start needs an object and a gripper that opens (PickAndPlace)"
             )));

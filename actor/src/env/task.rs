@@ -222,13 +222,14 @@ pub struct TaskParams {
 
 impl TaskParams {
     fn new(id: TaskId) -> TaskParams {
-        let (model_file, has_object, block_gripper, gripper_extra_height, target_in_the_air) =
-            match id.kind {
-                TaskKind::Reach => ("reach.xml", false, true, 0.2, true),
-                TaskKind::Push => ("push.xml", true, true, 0.0, false),
-                TaskKind::Slide => ("slide.xml", true, true, -0.02, false),
-                TaskKind::PickAndPlace => ("pick_and_place.xml", true, false, 0.2, true),
-            };
+        let (model_file, gripper_extra_height, target_in_the_air) = match id.kind {
+            TaskKind::Reach => ("reach.xml", 0.2, true),
+            TaskKind::Push => ("push.xml", 0.0, false),
+            TaskKind::Slide => ("slide.xml", -0.02, false),
+            TaskKind::PickAndPlace => ("pick_and_place.xml", 0.2, true),
+        };
+        let has_object = id.kind.has_object();
+        let block_gripper = !id.kind.gripper_opens();
         let (target_offset, obj_range, target_range) = match id.kind {
             TaskKind::Slide => ([0.4, 0.0, 0.0], 0.1, 0.3),
             _ => ([0.0; 3], 0.15, 0.15),

@@ -101,7 +101,7 @@ impl VecEnv {
         }
         if share > 0.0
             && let Some(e) = self.envs.first()
-            && (!e.params().has_object || e.params().block_gripper)
+            && !e.kind().can_start_grasped()
         {
             return Err(EnvError::Input(format!(
                 "grasped share {share}: {} has no object to hold in a gripper that opens \
