@@ -11,10 +11,15 @@ use crate::model::Model;
 /// b and every dof j on the path from i to the root, `M_ij = S_jᵀ Iᶜ_b S_i`;
 /// `M_ii += armature_i`.
 pub fn mass_matrix(model: &Model, data: &mut Data) {
-    data.crb.copy_from_slice(&data.cinert);
+    // Static bodies are skipped: no dof reads their composite inertia.
+    for (b, body) in model.bodies.iter().enumerate().skip(1) {
+        if !body.is_static() {
+            data.crb[b] = data.cinert[b];
+        }
+    }
     for b in (1..model.bodies.len()).rev() {
         let p = model.bodies[b].parent;
-        if p != 0 {
+        if !model.bodies[p].is_static() {
             let c = data.crb[b];
             data.crb[p] += c;
         }

@@ -29,17 +29,18 @@ pub struct Data {
     pub cinert: Vec<Inertia>,
     /// Dof motion subspaces (world origin).
     pub cdof: Vec<Motion>,
-    /// Composite inertias of subtrees — [`crate::crba::mass_matrix`].
+    /// Composite inertias of subtrees — [`crate::crba::mass_matrix`] (zero
+    /// for static bodies, which no dof reads).
     pub crb: Vec<Inertia>,
     /// Joint-space mass matrix incl. armature (= MuJoCo `mj_fullM`).
     pub mass_matrix: DMatrix<f64>,
-    /// Body spatial velocities — [`crate::rnea::bias`].
+    /// Body spatial velocities — [`crate::rnea::bias`] (static bodies: zero).
     pub cvel: Vec<Motion>,
     /// Time derivatives of `cdof` (MuJoCo's convention).
     pub cdof_dot: Vec<Motion>,
     /// Body accelerations with q̈ = 0 (gravity as base acceleration).
     pub cacc: Vec<Motion>,
-    /// Subtree forces of the RNEA backward pass.
+    /// Subtree forces of the RNEA backward pass (static bodies: zero).
     pub cfrc: Vec<Force>,
     /// Coriolis + centrifugal + gravity (= MuJoCo `qfrc_bias`).
     pub qfrc_bias: DVector<f64>,
@@ -60,13 +61,14 @@ pub struct Data {
 }
 
 impl Data {
-    /// A workspace sized for `model`.
+    /// A workspace sized for `model`, with the frames of its static bodies
+    /// (which no configuration changes) already computed.
     pub fn new(model: &Model) -> Data {
         let nb = model.bodies.len();
         let nj = model.joints.len();
         let nv = model.nv;
         let ns = model.sites.len();
-        Data {
+        let mut data = Data {
             xpos: vec![Vector3::zeros(); nb],
             xquat: vec![UnitQuaternion::identity(); nb],
             xmat: vec![Matrix3::identity(); nb],
@@ -91,6 +93,8 @@ impl Data {
             qfrc_passive: DVector::zeros(nv),
             momentum: vec![Force::ZERO; nb],
             sdot: vec![Motion::ZERO; nv],
-        }
+        };
+        crate::kinematics::static_frames(model, &mut data);
+        data
     }
 }

@@ -370,6 +370,15 @@ pub struct Model {
     pub qpos_spring: Vec<f64>,
 }
 
+impl Body {
+    /// No dof moves this body (`dof_chain_end` is `None`): its frame is fixed
+    /// in the world, so [`crate::Data::new`] computes it once and the
+    /// per-configuration algorithms skip it.
+    pub fn is_static(&self) -> bool {
+        self.dof_chain_end.is_none()
+    }
+}
+
 impl Model {
     /// Index of the body called `name`.
     pub fn body(&self, name: &str) -> Option<usize> {

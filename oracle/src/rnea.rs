@@ -18,7 +18,8 @@ use crate::spatial::Motion;
 /// before the joint for all three axes; free translations have `Ṡ = 0`),
 /// `a_b = a_parent + Σ Ṡ_j q̇_j` with `a_world = −g`,
 /// `f_b = I_b a_b + v_b ×* I_b v_b`. Backward pass: `f_parent += f_b`.
-/// Projection: `bias_i = S_iᵀ f_{body(i)}`.
+/// Projection: `bias_i = S_iᵀ f_{body(i)}`. Static bodies are skipped: no dof
+/// reads them, and their `cvel` and `cfrc` stay zero.
 pub fn bias(model: &Model, data: &mut Data, qvel: &[f64]) -> Result<()> {
     check_vector("qvel", qvel, model.nv)?;
     velocities(model, data, qvel);
@@ -29,6 +30,11 @@ pub fn bias(model: &Model, data: &mut Data, qvel: &[f64]) -> Result<()> {
     };
     for (b, body) in model.bodies.iter().enumerate().skip(1) {
         let mut a = data.cacc[body.parent];
+        if body.is_static() {
+            // At rest: the base acceleration, and no force any dof reads.
+            data.cacc[b] = a;
+            continue;
+        }
         for d in body.dof_start..body.dof_start + body.dof_count {
             a = a.add_scaled(&data.cdof_dot[d], qvel[d]);
         }
@@ -50,8 +56,10 @@ pub fn gravity(model: &Model, data: &mut Data) {
         ang: nalgebra::Vector3::zeros(),
         lin: -g,
     };
-    for b in 1..model.bodies.len() {
-        data.cfrc[b] = data.cinert[b].mul(&a);
+    for (b, body) in model.bodies.iter().enumerate().skip(1) {
+        if !body.is_static() {
+            data.cfrc[b] = data.cinert[b].mul(&a);
+        }
     }
     backward_project(model, data, Output::Gravity);
 }
@@ -71,6 +79,10 @@ pub fn mdot_qvel(model: &Model, data: &mut Data, qvel: &[f64]) -> Result<()> {
     velocities(model, data, qvel);
     data.cacc[0] = Motion::ZERO;
     for (b, body) in model.bodies.iter().enumerate().skip(1) {
+        if body.is_static() {
+            data.cacc[b] = Motion::ZERO;
+            continue;
+        }
         let mut v = data.cvel[body.parent];
         for jnt in &model.joints[body.joint_start..body.joint_start + body.joint_count] {
             let d = jnt.dof_adr;
@@ -104,7 +116,7 @@ pub fn mdot_qvel(model: &Model, data: &mut Data, qvel: &[f64]) -> Result<()> {
     }
     for b in (1..model.bodies.len()).rev() {
         let p = model.bodies[b].parent;
-        if p != 0 {
+        if !model.bodies[p].is_static() {
             let (f, h) = (data.cfrc[b], data.momentum[b]);
             data.cfrc[p] += f;
             data.momentum[p] += h;
@@ -121,6 +133,9 @@ pub fn mdot_qvel(model: &Model, data: &mut Data, qvel: &[f64]) -> Result<()> {
 fn velocities(model: &Model, data: &mut Data, qvel: &[f64]) {
     data.cvel[0] = Motion::ZERO;
     for (b, body) in model.bodies.iter().enumerate().skip(1) {
+        if body.is_static() {
+            continue;
+        }
         let mut v = data.cvel[body.parent];
         for j in body.joint_start..body.joint_start + body.joint_count {
             let jnt = &model.joints[j];
@@ -165,7 +180,7 @@ enum Output {
 fn backward_project(model: &Model, data: &mut Data, out: Output) {
     for b in (1..model.bodies.len()).rev() {
         let p = model.bodies[b].parent;
-        if p != 0 {
+        if !model.bodies[p].is_static() {
             let f = data.cfrc[b];
             data.cfrc[p] += f;
         }

@@ -32,7 +32,6 @@ use nalgebra::Matrix3;
 use piper_oracle::model::{GeomShape, JointKind, Model};
 use piper_oracle::{Data, kinematics};
 use rapier3d_f64::math::{Matrix, Pose, Rotation, Vector};
-use rapier3d_f64::na::Unit;
 use rapier3d_f64::prelude::*;
 
 /// Collision group of robot colliders.
@@ -190,6 +189,11 @@ fn own_inertial(model: &Model, b: usize) -> Inertial {
     }
 }
 
+/// Half extent (m) of the box that stands in for a MuJoCo plane: far beyond
+/// any reach of a Fetch scene (the table is 0.7 m across, the arm about 1 m
+/// long), so within it the box's top face is the plane.
+const PLANE_HALF_EXTENT: f64 = 50.0;
+
 /// The collider shape of a geom (in the geom frame), or `None` for geoms that
 /// take part in no contact (`contype = conaffinity = 0`).
 fn collider_shape(model: &Model, g: usize) -> Result<Option<(ColliderBuilder, Pose)>, SceneError> {
@@ -208,10 +212,15 @@ fn collider_shape(model: &Model, g: usize) -> Result<Option<(ColliderBuilder, Po
             ColliderBuilder::cylinder(s[1], s[0]),
             Pose::from_rotation(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2)),
         ),
-        // An infinite plane with normal +z: the half-space below it.
+        // An infinite plane with normal +z: the solid below it, as a box of
+        // `PLANE_HALF_EXTENT` whose top face is the plane. A half-space would
+        // be exact, but its bounding box is infinite, so rapier's broad phase
+        // pairs it with every moving collider and the narrow phase tests
+        // each pair at every substep (on Push 11 of 16 pairs, none touching:
+        // about 5 % of a step). The box's are kept only near it.
         GeomShape::Plane => (
-            ColliderBuilder::halfspace(Unit::new_unchecked(Vector::Z)),
-            Pose::IDENTITY,
+            ColliderBuilder::cuboid(PLANE_HALF_EXTENT, PLANE_HALF_EXTENT, PLANE_HALF_EXTENT),
+            Pose::from_translation(Vector::new(0.0, 0.0, -PLANE_HALF_EXTENT)),
         ),
         GeomShape::Ellipsoid => {
             return Err(SceneError::Unsupported(format!(

@@ -38,8 +38,8 @@
 //!   zero on every other dof (`docs/notes/rapier.md` §4). The forces are fixed
 //!   in the world frame for the whole step, so with several substeps they act
 //!   on a slightly rotated axis after the first (an O(dt·ω) error).
-//! - **Contacts**: geom → collider (box, sphere, capsule, cylinder; a plane is a
-//!   half-space), friction = `friction[0]` combined with
+//! - **Contacts**: geom → collider (box, sphere, capsule, cylinder; a plane is
+//!   the top face of a 100 m box), friction = `friction[0]` combined with
 //!   [`SceneOptions::friction_combine`] (MuJoCo takes the max), restitution 0,
 //!   per-point Coulomb friction; MuJoCo's soft contacts, margins, torsional and
 //!   rolling friction are not reproduced, and rapier leaves penetrations below
