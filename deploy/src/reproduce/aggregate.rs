@@ -154,6 +154,9 @@ pub struct Cell {
     pub budget_steps: Option<u64>,
     /// Share of demonstration episodes in training (`off_policy.demo_share`).
     pub demo_share: Option<f32>,
+    /// Share of training episodes started with the object in the gripper
+    /// (`off_policy.grasped_share`).
+    pub grasped_share: Option<f32>,
     /// Seeds that reached 95 %.
     pub n95_reached: usize,
     /// Final success (%); its std is the across-seed σ.
@@ -263,6 +266,7 @@ struct Finished<'a> {
     seed: u64,
     budget: u64,
     demo_share: f32,
+    grasped_share: f32,
     metrics: RunMetrics,
     rows: &'a [EvalRow],
 }
@@ -293,6 +297,7 @@ pub fn aggregate(runs: &[(RunSpec, RunDir)], resamples: usize) -> Aggregates {
                 seed: spec.seed,
                 budget: cfg.run.steps,
                 demo_share: cfg.off_policy.demo_share,
+                grasped_share: cfg.off_policy.grasped_share,
                 metrics: m.clone(),
                 rows: &dir.rows,
             }),
@@ -348,6 +353,7 @@ fn cell(key: &CellKey, runs: &[Finished<'_>], missing: &[u64], resamples: usize)
         missing_seeds: missing.to_vec(),
         budget_steps: runs.first().map(|r| r.budget),
         demo_share: runs.first().map(|r| r.demo_share),
+        grasped_share: runs.first().map(|r| r.grasped_share),
         n95_reached: runs
             .iter()
             .filter(|r| r.metrics.n95_steps.is_some())

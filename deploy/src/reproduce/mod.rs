@@ -227,11 +227,11 @@ fn write_plots(
             .iter()
             .filter_map(|c| c.demo_share)
             .fold(0f32, f32::max);
-        let demos = if demo > 0.0 {
-            format!("demonstrations: {:.0} % of training episodes", 100.0 * demo)
-        } else {
-            "no demonstrations".into()
-        };
+        let grasped = cells
+            .iter()
+            .filter_map(|c| c.grasped_share)
+            .fold(0f32, f32::max);
+        let demos = episode_sources(demo, grasped);
         let stem = match env {
             EnvPhysics::Gymnasium => task.clone(),
             EnvPhysics::Paper => format!("{task}-paper"),
@@ -321,4 +321,43 @@ fn utc_now() -> String {
         rem / 60 % 60,
         rem % 60
     )
+}
+
+/// What a figure says of its training episodes: the share of scripted
+/// demonstrations (or none) and, when used, the share started with the
+/// object already grasped.
+fn episode_sources(demo_share: f32, grasped_share: f32) -> String {
+    let mut s = if demo_share > 0.0 {
+        format!(
+            "demonstrations: {:.0} % of training episodes",
+            100.0 * demo_share
+        )
+    } else {
+        "no demonstrations".into()
+    };
+    if grasped_share > 0.0 {
+        s.push_str(&format!(
+            ", grasped starts: {:.0} % of training episodes",
+            100.0 * grasped_share
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::episode_sources;
+
+    #[test]
+    fn figures_name_demonstrations_and_grasped_starts() {
+        assert_eq!(episode_sources(0.0, 0.0), "no demonstrations");
+        assert_eq!(
+            episode_sources(0.1, 0.0),
+            "demonstrations: 10 % of training episodes"
+        );
+        assert_eq!(
+            episode_sources(0.0, 0.5),
+            "no demonstrations, grasped starts: 50 % of training episodes"
+        );
+    }
 }
