@@ -21,8 +21,8 @@ pub fn point(
     check_body(model, body)?;
     check_shape("jacp", jacp, model.nv)?;
     check_shape("jacr", jacr, model.nv)?;
-    jacp.fill(0.0);
-    jacr.fill(0.0);
+    jacp.as_mut_slice().fill(0.0);
+    jacr.as_mut_slice().fill(0.0);
     let mut d = model.bodies[body].dof_chain_end;
     while let Some(j) = d {
         let s = &data.cdof[j];
