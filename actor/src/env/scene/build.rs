@@ -217,7 +217,8 @@ fn collider_shape(model: &Model, g: usize) -> Result<Option<(ColliderBuilder, Po
         // be exact, but its bounding box is infinite, so rapier's broad phase
         // pairs it with every moving collider and the narrow phase tests
         // each pair at every substep (on Push 11 of 16 pairs, none touching:
-        // about 5 % of a step). The box's are kept only near it.
+        // 9 % of a step's instructions). The box pairs only with colliders
+        // near the floor.
         GeomShape::Plane => (
             ColliderBuilder::cuboid(PLANE_HALF_EXTENT, PLANE_HALF_EXTENT, PLANE_HALF_EXTENT),
             Pose::from_translation(Vector::new(0.0, 0.0, -PLANE_HALF_EXTENT)),
