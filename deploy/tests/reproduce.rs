@@ -181,6 +181,11 @@ fn aggregation_of_hand_made_runs_has_the_known_values() {
 
     let report = std::fs::read_to_string(out.join("report.md")).expect("report");
     assert!(report.contains("> 11000 (0/8 reached)"), "{report}");
+    // The IQM column is censored the same way: no seed reached 95 %.
+    assert!(
+        report.contains("> 11000 (0/8 reached) | > 11000 |"),
+        "{report}"
+    );
     assert!(report.contains("| SAC (FetchReach-v4) | PIPER λ=0 | 0 of 8 | not run | not run |"));
     assert!(report.contains("not given here"));
     assert!(report.contains("- commit: "));

@@ -87,6 +87,23 @@ fn n95(c: &Cell) -> String {
     }
 }
 
+/// N95's IQM and interval, with the same marks as [`n95`]: a lower bound
+/// when some seeds never reached 95 %, "> budget" when none did.
+fn n95_iqm(c: &Cell) -> String {
+    let Some(s) = &c.n95_steps else {
+        return NOT_RUN.into();
+    };
+    if c.n95_reached == 0 {
+        return format!("> {}", c.budget_steps.unwrap_or(0));
+    }
+    let v = iqm_ci(&c.n95_steps, 0);
+    if c.n95_reached < s.n {
+        format!("≥ {v}")
+    } else {
+        v
+    }
+}
+
 /// The seeds aggregated, `k of n` when some of those asked for are not
 /// finished.
 fn seeds(c: &Cell) -> String {
@@ -215,7 +232,7 @@ fn cell_tables(out: &mut String, cells: &[&Cell], paper: &Paper) {
             mean_std(&c.success_pct, 1),
             iqm_ci(&c.success_pct, 1),
             n95(c),
-            iqm_ci(&c.n95_steps, 0),
+            n95_iqm(c),
             mean_std(&c.sigma_pp, 1),
             std_only(&c.success_pct),
             mean_std(&c.final_distance_mm, 1),
