@@ -181,6 +181,59 @@ fn same_seed_same_trajectory_bit_for_bit() {
 }
 
 #[test]
+fn without_the_annotation_the_trajectory_is_the_same_bit_for_bit() {
+    // Annotation off skips the oracle's substep bias forces and computes the
+    // mass matrix only when the controller relinearises: observations,
+    // rewards, success and applied torques must not move by one bit, over
+    // whole episodes of random actions (contacts, joint limits, grasps).
+    for control in [ControlMode::Cartesian, ControlMode::Torque] {
+        for id in TASKS {
+            let run = |annotate: bool| -> (Vec<u64>, f64) {
+                let mut e = env(id, control, Preset::Gymnasium);
+                e.set_annotate(annotate);
+                let mut x = 0x2545_f491_4f6c_dd1du64;
+                let mut bits = Vec::new();
+                let mut mass_trace = 0.0;
+                for episode in 0..3u64 {
+                    e.reset(episode, &ResetOverrides::default()).expect("reset");
+                    for _ in 0..50 {
+                        let a: Vec<f64> = (0..e.action_dim())
+                            .map(|_| {
+                                x ^= x >> 12;
+                                x ^= x << 25;
+                                x ^= x >> 27;
+                                (x.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 11) as f64
+                                    / (1u64 << 53) as f64
+                                    * 2.0
+                                    - 1.0
+                            })
+                            .collect();
+                        let s = e.step(&a).expect("step");
+                        bits.extend(s.obs.observation.iter().map(|v| v.to_bits()));
+                        bits.push(s.reward.to_bits());
+                        bits.push(u64::from(s.is_success));
+                        bits.extend(e.applied_torques().iter().map(|v| v.to_bits()));
+                        mass_trace += e.annotation().mass.trace();
+                    }
+                }
+                (bits, mass_trace)
+            };
+            let (on, on_mass) = run(true);
+            let (off, off_mass) = run(false);
+            assert!(
+                on == off,
+                "{id} {control:?}: annotation off changed the trajectory"
+            );
+            assert!(on_mass > 0.0, "{id} {control:?}: annotation on gives M");
+            assert_eq!(
+                off_mass, 0.0,
+                "{id} {control:?}: annotation off gives zeros"
+            );
+        }
+    }
+}
+
+#[test]
 fn applied_torque_is_the_affine_part_plus_the_remainder() {
     for control in [ControlMode::Cartesian, ControlMode::Torque] {
         let mut e = env("FetchPickAndPlace-v4", control, Preset::Gymnasium);

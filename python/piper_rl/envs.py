@@ -73,9 +73,10 @@ class PiperFetchEnv(gymnasium.Env):
                  preset="gymnasium", annotate=True, render_mode=None):
         if render_mode is not None:
             raise ValueError("piper_rl environments do not render (use `piper view` on a recording)")
-        self._core = _native.Env(task, reward, control, preset)
-        self.task = self._core.task
         self.annotate = bool(annotate)
+        # Without annotate the native steps skip computing it (same trajectory).
+        self._core = _native.Env(task, reward, control, preset, self.annotate)
+        self.task = self._core.task
         self.reward_type = self._core.reward_type
         self.distance_threshold = self._core.distance_threshold
         self.observation_space, self.action_space = _spaces(self._core)

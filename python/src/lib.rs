@@ -80,12 +80,22 @@ pub struct Env {
 
 #[pymethods]
 impl Env {
-    /// `Env(task, reward=None, control="cartesian", preset="gymnasium")`.
+    /// `Env(task, reward=None, control="cartesian", preset="gymnasium",
+    /// annotate=True)`; without `annotate` the steps skip what only the
+    /// annotation needs and `annotation()` gives zeros (the trajectory is
+    /// the same bit for bit).
     #[new]
-    #[pyo3(signature = (task, reward=None, control="cartesian", preset="gymnasium"))]
-    fn new(task: &str, reward: Option<&str>, control: &str, preset: &str) -> PyResult<Env> {
+    #[pyo3(signature = (task, reward=None, control="cartesian", preset="gymnasium", annotate=true))]
+    fn new(
+        task: &str,
+        reward: Option<&str>,
+        control: &str,
+        preset: &str,
+        annotate: bool,
+    ) -> PyResult<Env> {
         let config = config(task, reward, control, preset)?;
-        let env = FetchEnv::new(&config).map_err(env_error)?;
+        let mut env = FetchEnv::new(&config).map_err(env_error)?;
+        env.set_annotate(annotate);
         Ok(Env { env, config })
     }
 
@@ -294,8 +304,14 @@ impl VecEnv {
             return Err(value_error("n: at least one environment"));
         }
         let config = config(task, reward, control, preset)?;
+        // The vector env returns no annotation: its steps skip computing it.
         let envs = (0..n)
-            .map(|_| FetchEnv::new(&config))
+            .map(|_| {
+                FetchEnv::new(&config).map(|mut e| {
+                    e.set_annotate(false);
+                    e
+                })
+            })
             .collect::<Result<Vec<_>, _>>()
             .map_err(env_error)?;
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());

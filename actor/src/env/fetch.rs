@@ -197,6 +197,8 @@ pub struct FetchEnv {
     limits: [(f64, f64); N],
     /// Robot dofs that move (the leading ones): 7 with blocked fingers, else 9.
     free_dofs: usize,
+    /// Whether steps compute their annotation ([`FetchEnv::set_annotate`]).
+    annotate: bool,
     /// The object's free joint (object tasks).
     object_joint: Option<usize>,
 }
@@ -336,6 +338,7 @@ impl FetchEnv {
             }),
             sub_data: Data::new(model),
             free_dofs: params.free_dofs(),
+            annotate: true,
             object_joint: model.joint("object0:joint"),
             data,
             scene,
@@ -353,7 +356,9 @@ impl FetchEnv {
     /// [`EnvError::Diverged`]: the physics engine's state may hold NaNs);
     /// reset it before stepping.
     pub fn rebuild(&mut self) -> Result<(), EnvError> {
+        let annotate = self.annotate;
         *self = FetchEnv::new(&self.config)?;
+        self.set_annotate(annotate);
         Ok(())
     }
 
@@ -372,9 +377,23 @@ impl FetchEnv {
         &self.locked.model
     }
 
-    /// The annotation of the last step.
+    /// The annotation of the last step (zeros while annotation is off).
     pub fn annotation(&self) -> &Annotation {
         &self.annotation
+    }
+
+    /// Turns the steps' annotation on (the default) or off. Off, a step
+    /// skips what only the annotation needs — the oracle's bias forces and
+    /// (unless the controller relinearises) mass matrix at the physics
+    /// substeps, the contact and joint-limit torques — and
+    /// [`FetchEnv::annotation`] gives zeros; the simulation, observations,
+    /// rewards and applied torques are the same bit for bit. For consumers
+    /// that never read the annotation (the Python vector environment).
+    pub fn set_annotate(&mut self, on: bool) {
+        self.annotate = on;
+        if !on {
+            self.annotation = Annotation::zeros(self.action_dim());
+        }
     }
 
     /// The mean generalized force the last step applied on the robot dofs,
@@ -516,16 +535,19 @@ impl FetchEnv {
         };
         let affine = plan.as_ref().map_or(&self.torque, |p| p.affine());
         let held = affine.apply(a);
-        let ann = &mut self.annotation;
-        ann.q = state.q;
-        ann.qd = state.qd;
-        ann.grip_jac = state.jac.fixed_rows::<3>(0).into_owned();
-        ann.mass = state.mass;
-        ann.gravity = VecN::from_iterator(self.data.qfrc_gravity.iter().take(N).copied());
-        ann.a = affine.a;
-        ann.c = affine.c;
-        ann.action_dim = affine.action_dim;
-        ann.free_dofs = self.free_dofs;
+        let annotate = self.annotate;
+        if annotate {
+            let ann = &mut self.annotation;
+            ann.q = state.q;
+            ann.qd = state.qd;
+            ann.grip_jac = state.jac.fixed_rows::<3>(0).into_owned();
+            ann.mass = state.mass;
+            ann.gravity = VecN::from_iterator(self.data.qfrc_gravity.iter().take(N).copied());
+            ann.a = affine.a;
+            ann.c = affine.c;
+            ann.action_dim = affine.action_dim;
+            ann.free_dofs = self.free_dofs;
+        }
         let mut contact = ContactQuantities {
             object_mass: self.object_mass,
             friction: self.friction,
@@ -551,30 +573,49 @@ impl FetchEnv {
         let model = &locked.model;
         let (mut q_k, mut qd_k) = (state.q, state.qd);
         for k in 0..n {
-            // The oracle at the substep's state (s_t's is `data`).
+            // The oracle at the substep's state (s_t's is `data`). Without
+            // the annotation, the controller alone reads it: the frames, and
+            // the mass matrix when it relinearises (computed then).
             if k > 0 {
                 piper_oracle::kinematics::forward(model, sub_data, qpos)?;
-                piper_oracle::crba::mass_matrix(model, sub_data);
-                piper_oracle::rnea::bias(model, sub_data, qvel)?;
+                if annotate {
+                    piper_oracle::crba::mass_matrix(model, sub_data);
+                    piper_oracle::rnea::bias(model, sub_data, qvel)?;
+                }
             }
-            let d_k = if k == 0 { &*data } else { &*sub_data };
             let tau = match &mut plan {
                 Some(p) => {
                     let grip = grip_pose(
                         model,
-                        d_k,
+                        if k == 0 { &*data } else { &*sub_data },
                         (layout.grip_site, *gripper_body),
                         (jacp, jacr),
                         &qd_k,
                     )?;
-                    p.torque(k, &q_k, &qd_k, &grip, || {
-                        d_k.mass_matrix.fixed_view::<N, N>(0, 0).into_owned()
-                    })
+                    if k == 0 || annotate {
+                        let d_k = if k == 0 { &*data } else { &*sub_data };
+                        p.torque(k, &q_k, &qd_k, &grip, || {
+                            d_k.mass_matrix.fixed_view::<N, N>(0, 0).into_owned()
+                        })
+                    } else {
+                        p.torque(k, &q_k, &qd_k, &grip, || {
+                            piper_oracle::crba::mass_matrix(model, sub_data);
+                            sub_data.mass_matrix.fixed_view::<N, N>(0, 0).into_owned()
+                        })
+                    }
                 }
                 None => held,
             };
             scene.apply_joint_torques(tau.as_slice())?;
             scene.step();
+            if !annotate {
+                scene.state(qpos, qvel)?;
+                sums.tau += tau;
+                q_k = VecN::from_column_slice(&qpos[..N]);
+                qd_k = VecN::from_column_slice(&qvel[..N]);
+                continue;
+            }
+            let d_k = if k == 0 { &*data } else { &*sub_data };
             let report = scene.contacts();
             // Contact forces act at the substep's configuration.
             qfrc_contact.fill(0.0);
@@ -652,6 +693,11 @@ impl FetchEnv {
             - contact_torque
             - limit_torque;
         let dt = self.params.dt();
+        self.applied = tau_mean;
+        if !annotate {
+            self.evaluate()?;
+            return self.outcome(t);
+        }
         let ann = &mut self.annotation;
         ann.tau = tau_mean;
         ann.tau_rest = tau_mean - held;
@@ -660,16 +706,21 @@ impl FetchEnv {
         ann.bias = bias_mean;
         ann.qdd_obs = (qd_k - state.qd) / dt;
         ann.contact = contact;
-        self.applied = tau_mean;
         self.evaluate()?;
+        if self.params.block_gripper {
+            self.annotation.clear_locked();
+        }
+        self.outcome(t)
+    }
+
+    /// The outcome of the episode's step `t` once it is simulated and
+    /// evaluated: an error if the observation is not finite.
+    fn outcome(&mut self, t: usize) -> Result<StepOutcome, EnvError> {
         if let Some(i) = self.obs.observation.iter().position(|x| !x.is_finite()) {
             return Err(EnvError::Diverged(format!(
                 "observation[{i}] is {}",
                 self.obs.observation[i]
             )));
-        }
-        if self.params.block_gripper {
-            self.annotation.clear_locked();
         }
         let t = t + 1;
         self.t = Some(t);

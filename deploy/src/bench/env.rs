@@ -34,6 +34,10 @@ pub struct EnvArgs {
     /// One JSON line per task instead of the table.
     #[arg(long)]
     json: bool,
+    /// Steps without the annotation (what a consumer that never reads it
+    /// runs, as Gymnasium-Robotics computes none; the same trajectory).
+    #[arg(long)]
+    no_annotation: bool,
 }
 
 #[derive(Serialize)]
@@ -52,10 +56,11 @@ struct Row {
 pub fn run(a: &EnvArgs) -> Result<()> {
     if !a.json {
         println!(
-            "piper bench env: {} steps x {} repeats, {} control, random actions, reset every 50",
+            "piper bench env: {} steps x {} repeats, {} control, {}, random actions, reset every 50",
             a.steps,
             a.repeats,
-            a.control.name()
+            a.control.name(),
+            annotation(a)
         );
         println!(
             "{:<24} {:>10} {:>10} {:>10}   load before -> after",
@@ -68,6 +73,7 @@ pub fn run(a: &EnvArgs) -> Result<()> {
             control: a.control,
             preset: Preset::Gymnasium,
         })?;
+        env.set_annotate(!a.no_annotation);
         let load_before = load_average();
         let mut rates = Vec::with_capacity(a.repeats);
         for rep in 0..a.repeats {
@@ -92,7 +98,11 @@ pub fn run(a: &EnvArgs) -> Result<()> {
         sorted.sort_by(f64::total_cmp);
         let row = Row {
             task: task.to_string(),
-            implementation: format!("piper/rapier3d-f64 ({} control)", a.control.name()),
+            implementation: format!(
+                "piper/rapier3d-f64 ({} control, {})",
+                a.control.name(),
+                annotation(a)
+            ),
             steps: a.steps,
             repeats: a.repeats,
             median: sorted[sorted.len() / 2],
@@ -119,4 +129,13 @@ pub fn run(a: &EnvArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Whether the steps compute their annotation, as the output says it.
+fn annotation(a: &EnvArgs) -> &'static str {
+    if a.no_annotation {
+        "no annotation"
+    } else {
+        "annotated"
+    }
 }
