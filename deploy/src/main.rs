@@ -70,8 +70,12 @@ enum Command {
     Relay(distributed::relay::RelayArgs),
 }
 
+/// mimalloc: the learner's many small tensor allocations are cheaper than
+/// with glibc's malloc (`deploy/Cargo.toml`).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
-    piper_learner::alloc::tune_allocator();
     let cli = Cli::parse();
     LOG_JSON.store(cli.log_json, Ordering::Relaxed);
     init_logging(cli.log_json);

@@ -1,6 +1,8 @@
-//! Allocator settings for the learner's process. Call [`tune_allocator`]
-//! first thing in `main`, before any other thread exists (the `piper` binary
-//! and the learner's examples do).
+//! Allocator settings for a learner process that uses glibc's malloc. Call
+//! [`tune_allocator`] first thing in `main`, before any other thread exists
+//! (the learner's examples do; the `piper` binary has mimalloc as its global
+//! allocator instead, which needs no tuning and was faster at every size
+//! measured, `deploy/Cargo.toml`).
 
 /// Keeps large freed blocks in glibc's heap instead of returning them to the
 /// kernel: burn allocates a fresh buffer per tensor op, and at TQC's sizes
