@@ -37,3 +37,9 @@ target/release/piper plot \
   --series "goal error, seed 42=docs/results/energy/FetchPush-v4-crossq-goalerr-42.metrics.csv" \
   --series "without, seed 42=docs/results/energy/FetchPush-v4-crossq-energy-42.metrics.csv" \
   --out docs/results/energy/push-crossq-goal-error
+target/release/piper plot \
+  --title "FetchSlide-v4, no demonstrations, seed 42: CrossQ+HER beside SAC+HER" \
+  --subtitle "crossq-reduced (goal error) to 500k, 2026-12-24; sac recipe stopped at 320k, 2026-12-23; 100 eval episodes / 20k steps" \
+  --series "CrossQ, goal error=docs/results/energy/FetchSlide-v4-crossq-goalerr-42.metrics.csv" \
+  --series "SAC (stopped at 320k)=docs/results/energy/FetchSlide-v4-sac-utd1-energy-42.partial.metrics.csv" \
+  --out docs/results/energy/slide-crossq
