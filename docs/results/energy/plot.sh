@@ -43,3 +43,9 @@ target/release/piper plot \
   --series "CrossQ, goal error=docs/results/energy/FetchSlide-v4-crossq-goalerr-42.metrics.csv" \
   --series "SAC (stopped at 320k)=docs/results/energy/FetchSlide-v4-sac-utd1-energy-42.partial.metrics.csv" \
   --out docs/results/energy/slide-crossq
+target/release/piper plot \
+  --title "FetchPush-v4, CrossQ+HER, no demonstrations, seed 42: the paper's physics" \
+  --subtitle "crossq-reduced (goal error); paper: 0.1 kg, mu 0.5; Gymnasium: 2 kg, mu 1; 100 eval episodes / 20k steps; 2026-12-24" \
+  --series "paper physics=docs/results/energy/FetchPush-v4-crossq-goalerr-paper-42.metrics.csv" \
+  --series "Gymnasium physics=docs/results/energy/FetchPush-v4-crossq-goalerr-42.metrics.csv" \
+  --out docs/results/energy/push-crossq-paper-physics
