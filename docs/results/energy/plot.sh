@@ -49,3 +49,9 @@ target/release/piper plot \
   --series "paper physics=docs/results/energy/FetchPush-v4-crossq-goalerr-paper-42.metrics.csv" \
   --series "Gymnasium physics=docs/results/energy/FetchPush-v4-crossq-goalerr-42.metrics.csv" \
   --out docs/results/energy/push-crossq-paper-physics
+target/release/piper plot \
+  --title "FetchPush-v4, CrossQ+HER, no demonstrations, seed 42: energy prioritisation" \
+  --subtitle "crossq-reduced (goal error) with energy_share 0.5 and with uniform replay (in progress); 100 eval episodes / 20k steps; 2026-12-24" \
+  --series "energy prioritisation=docs/results/energy/FetchPush-v4-crossq-goalerr-42.metrics.csv" \
+  --series "uniform replay (partial)=docs/results/energy/FetchPush-v4-crossq-uniform-42.partial.metrics.csv" \
+  --out docs/results/energy/push-crossq-energy-ablation
