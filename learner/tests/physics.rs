@@ -229,6 +229,7 @@ fn physics_gradient_equals_finite_differences_and_the_closed_form() {
         let policy = PolicyNet::new(&spec, 0.0, &ad);
         flat_params(&policy);
         let physics = Physics::new(&cfg, TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+        flat_params(physics.pinn());
         (policy, physics)
     });
     let ts = records(6);
@@ -304,7 +305,14 @@ fn physics_gradient_equals_finite_differences_and_the_closed_form() {
         residual_units: ResidualUnits::Torque,
         ..cfg.clone()
     };
-    let torque = Physics::new(&torque_cfg, TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+    // Every draw of this file's tests happens under `seeded_init`'s lock,
+    // parameters touched inside it (burn draws lazily): tests run in
+    // parallel threads share burn's generator.
+    let torque = seeded_init(&d, 6, || {
+        let t = Physics::new(&torque_cfg, TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+        flat_params(t.pinn());
+        t
+    });
     let a = policy.deterministic(b.x.clone());
     let v_torque = f64::from(scalar(
         torque
@@ -436,7 +444,9 @@ fn physics_terms_read_the_rows_the_physics_batch_describes() {
     let init = || {
         seeded_init(&d, 9, || {
             let policy = PolicyNet::new(&spec, 0.0, &ad);
+            flat_params(&policy);
             let mut physics = Physics::new(&cfg, TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+            flat_params(physics.pinn());
             for t in records(8) {
                 physics.observe(&t);
             }
@@ -513,7 +523,9 @@ fn the_penalty_joins_every_kth_actor_step_with_weight_k() {
         let policy = PolicyNet::new(&spec, 0.0, &ad);
         flat_params(&policy);
         let p1 = Physics::new(&cfg(1), TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+        flat_params(p1.pinn());
         let p3 = Physics::new(&cfg(3), TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+        flat_params(p3.pinn());
         (policy, p1, p3)
     });
     assert_eq!(every3.cadence(), (2, 3));
@@ -543,7 +555,11 @@ fn the_penalty_joins_every_kth_actor_step_with_weight_k() {
     );
     // On a due step the penalty is k times the every-step one.
     assert!(every1.plan(true).penalty);
-    let mut every3 = Physics::new(&cfg(3), TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+    let mut every3 = seeded_init(&d, 6, || {
+        let p = Physics::new(&cfg(3), TaskKind::Reach, false, (OBS, ACT, DOF), &d);
+        flat_params(p.pinn());
+        p
+    });
     // Same PINN parameters: load the first one's.
     let dir = std::env::temp_dir().join(format!("piper-cadence-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
