@@ -585,24 +585,20 @@ impl FetchEnv {
             }
             let tau = match &mut plan {
                 Some(p) => {
+                    let d_k: &mut Data = if k == 0 { data } else { sub_data };
                     let grip = grip_pose(
                         model,
-                        if k == 0 { &*data } else { &*sub_data },
+                        d_k,
                         (layout.grip_site, *gripper_body),
                         (jacp, jacr),
                         &qd_k,
                     )?;
-                    if k == 0 || annotate {
-                        let d_k = if k == 0 { &*data } else { &*sub_data };
-                        p.torque(k, &q_k, &qd_k, &grip, || {
-                            d_k.mass_matrix.fixed_view::<N, N>(0, 0).into_owned()
-                        })
-                    } else {
-                        p.torque(k, &q_k, &qd_k, &grip, || {
-                            piper_oracle::crba::mass_matrix(model, sub_data);
-                            sub_data.mass_matrix.fixed_view::<N, N>(0, 0).into_owned()
-                        })
-                    }
+                    p.torque(k, &q_k, &qd_k, &grip, || {
+                        if k > 0 && !annotate {
+                            piper_oracle::crba::mass_matrix(model, d_k);
+                        }
+                        d_k.mass_matrix.fixed_view::<N, N>(0, 0).into_owned()
+                    })
                 }
                 None => held,
             };
@@ -670,6 +666,13 @@ impl FetchEnv {
             qd_k = qd_next;
         }
         let nf = n as f64;
+        // Torque mode held A a + c itself (a mean of 20 copies would round).
+        let tau_mean = if plan.is_some() { sums.tau / nf } else { held };
+        if !annotate {
+            self.applied = tau_mean;
+            self.evaluate()?;
+            return self.outcome(t);
+        }
         let limit_torque = sums.limit / nf;
         contact.object_table_normal /= nf;
         contact.robot_static_normal /= nf;
@@ -677,8 +680,6 @@ impl FetchEnv {
             *f /= nf;
         }
         let contact_torque = sums.contact / nf;
-        // Torque mode held A a + c itself (a mean of 20 copies would round).
-        let tau_mean = if plan.is_some() { sums.tau / nf } else { held };
         // b over the step, so that M(q_t) q̈_obs + b = τ̄ is the step's
         // dynamics: the substeps' mean C q̇ + G, rapier's implicit damping
         // D q̇_{k+1} (springs at s_t), the contact torques as applied, and
@@ -694,10 +695,6 @@ impl FetchEnv {
             - limit_torque;
         let dt = self.params.dt();
         self.applied = tau_mean;
-        if !annotate {
-            self.evaluate()?;
-            return self.outcome(t);
-        }
         let ann = &mut self.annotation;
         ann.tau = tau_mean;
         ann.tau_rest = tau_mean - held;
