@@ -360,20 +360,23 @@ fn bad_transitions_are_rejected_counted_and_never_stored() {
     assert!(l.policy_weights().iter().all(|v| v.is_finite()));
 }
 
-/// DDPG+HER's action penalty `c · E[‖μ(s)‖²]/dim(A)` pulls TD3's actions
-/// toward 0: after the same updates on the same data, a large c leaves
-/// smaller actions than c = 0.
+/// DDPG+HER's action penalty `c · E[‖a‖²]/dim(A)` pulls TD3's and
+/// CrossQ's actions toward 0: after the same updates on the same data, a
+/// large c leaves smaller (deterministic) actions than c = 0.
 #[test]
-fn td3_action_l2_shrinks_the_actions() {
-    let mean_square = |c: f32| -> f64 {
+fn action_l2_shrinks_the_actions_of_td3_and_crossq() {
+    let mean_square = |algo: Algo, c: f32| -> f64 {
         let mut cfg = TrainConfig::default();
-        cfg.run.algo = Algo::Td3;
+        cfg.run.algo = algo;
         cfg.run.seed = 11;
         cfg.off_policy.learning_starts = 100;
         cfg.off_policy.batch_size = 32;
         cfg.net.actor_hidden = vec![16, 16];
         cfg.net.critic_hidden = vec![16, 16];
         cfg.td3.action_l2 = c;
+        cfg.crossq.action_l2 = c;
+        // an actor step per update, as many as TD3's test takes
+        cfg.crossq.policy_delay = 1;
         let dims = EnvDims {
             obs_dim: 10,
             action_dim: 4,
@@ -381,7 +384,7 @@ fn td3_action_l2_shrinks_the_actions() {
             free_dofs: 7,
         };
         let mut l = Learner::new(&cfg, dims, Box::new(sparse)).expect("a CPU learner");
-        let data = episodes(8, 0);
+        let data = episodes(32, 0);
         for t in &data {
             l.ingest(t).expect("valid");
         }
@@ -405,9 +408,12 @@ fn td3_action_l2_shrinks_the_actions() {
         }
         sum / data.len() as f64
     };
-    let (free, penalised) = (mean_square(0.0), mean_square(10.0));
-    assert!(
-        penalised < 0.5 * free,
-        "E[a²]: c = 0 {free}, c = 10 {penalised}"
-    );
+    for algo in [Algo::Td3, Algo::Crossq] {
+        let (free, penalised) = (mean_square(algo, 0.0), mean_square(algo, 10.0));
+        eprintln!("{algo}: E[a²] c = 0 {free}, c = 10 {penalised}");
+        assert!(
+            penalised < 0.5 * free,
+            "{algo}: E[a²]: c = 0 {free}, c = 10 {penalised}"
+        );
+    }
 }

@@ -19,7 +19,11 @@
 //!    `J(log α) = −E[log α (log π(ã|s) + H̄)]`, and the actor loss
 //!    `L_π = E[α log π(ã|s) − min_k Q_k(s, ã)] (+ λ L_phys(ã))` with the
 //!    critics in evaluation mode (running statistics), one Adam step (β₁ =
-//!    0.5).
+//!    0.5). With `action_l2 = c > 0` the actor loss gains
+//!    `c · E[‖tanh μ(s)‖²]/dim(A)`, DDPG+HER's action penalty (Plappert et
+//!    al. 2018 use c = 1; as in [`super::td3`]) on the policy's
+//!    deterministic action (on the sampled one it would also shrink σ,
+//!    against the entropy term).
 //!
 //! With `n_quantiles = M > 1` the critics are TQC's ([`super::tqc`]):
 //! M quantiles each, the target in 3 is the pooled next-state quantiles
@@ -81,6 +85,8 @@ pub struct CrossqConfig {
     /// Critic updates of plain batch normalisation before renormalisation
     /// starts (SBX: 100 000).
     pub renorm_warmup: u64,
+    /// c of the actor's action penalty `c · E[‖tanh μ(s)‖²]/dim(A)`; 0 = off (SBX).
+    pub action_l2: f32,
 }
 
 impl Default for CrossqConfig {
@@ -97,6 +103,7 @@ impl Default for CrossqConfig {
             top_quantiles_to_drop_per_net: 2,
             batch_renorm: false,
             renorm_warmup: 100_000,
+            action_l2: 0.0,
         }
     }
 }
@@ -227,7 +234,16 @@ impl OffPolicy for Crossq {
                 // the mean of every critic's quantiles
                 q.mean_dim(0).mean_dim(2).reshape([b, 1])
             };
-            let rl_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
+            let mut rl_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
+            if self.cfg.action_l2 > 0.0 {
+                rl_loss = rl_loss
+                    + self
+                        .actor
+                        .deterministic(batch.x.clone())
+                        .powi_scalar(2)
+                        .mean()
+                        .mul_scalar(self.cfg.action_l2);
+            }
             let loss = with_penalty(rl_loss, batch, a_pi, penalty, &mut out);
             let g = GradientsParams::from_grads(loss.backward(), &self.actor);
             self.actor = self.actor_opt.step(lr, self.actor.clone(), g);
