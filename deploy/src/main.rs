@@ -76,6 +76,13 @@ enum Command {
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
+    if let Some(missing) = missing_cpu_features() {
+        eprintln!(
+            "piper: error: this build targets x86-64-v3 (.cargo/config.toml) and the CPU lacks {missing}; \
+             rebuild with RUSTFLAGS=\"-C target-cpu=x86-64\""
+        );
+        return ExitCode::FAILURE;
+    }
     let cli = Cli::parse();
     LOG_JSON.store(cli.log_json, Ordering::Relaxed);
     init_logging(cli.log_json);
@@ -114,4 +121,26 @@ fn init_logging(json: bool) {
     } else {
         builder.compact().init();
     }
+}
+
+/// The x86-64-v3 features this build was compiled to use (`.cargo/config.toml`)
+/// that the CPU does not have, if any.
+fn missing_cpu_features() -> Option<String> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let mut missing = Vec::new();
+        if cfg!(target_feature = "avx2") && !std::arch::is_x86_feature_detected!("avx2") {
+            missing.push("AVX2");
+        }
+        if cfg!(target_feature = "fma") && !std::arch::is_x86_feature_detected!("fma") {
+            missing.push("FMA");
+        }
+        if cfg!(target_feature = "bmi2") && !std::arch::is_x86_feature_detected!("bmi2") {
+            missing.push("BMI2");
+        }
+        if !missing.is_empty() {
+            return Some(missing.join(", "));
+        }
+    }
+    None
 }

@@ -35,7 +35,7 @@ mod tests {
             let mut rng = LearnerRng::seed_from_u64(seed);
             normal(&mut rng, 1000, 100, &device)
                 .into_data()
-                .to_vec::<f32>()
+                .try_to_vec::<f32>()
                 .expect("f32")
         };
         let v = draw(7);
