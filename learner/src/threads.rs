@@ -2,8 +2,11 @@
 //! least 192³ multiply–adds on rayon's global pool and smaller ones on the
 //! calling thread (a batch of small products, such as the stacked critics',
 //! from 128³ in all), so the zoo TQC's [512]³ critics at batch 2048 and
-//! [256, 256] at batch 256 spread over the pool. The pool is sized once per
-//! process, before the first update, from `net.threads`.
+//! [256, 256] at batch 256 spread over the pool. With a pool of one thread
+//! the vendored flex runs every product on the calling thread (handing it
+//! to the pool's one worker cost a thread switch per product: the SAC
+//! [64, 64] update went 1.02 → 0.66 ms, `vendor/README.md`). The pool is
+//! sized once per process, before the first update, from `net.threads`.
 
 use crate::config::{Algo, TrainConfig};
 

@@ -39,10 +39,11 @@ target/release/piper plot \
   --out docs/results/energy/push-crossq-goal-error
 target/release/piper plot \
   --title "FetchSlide-v4, no demonstrations, seed 42: CrossQ+HER beside SAC+HER" \
-  --subtitle "crossq-reduced 2026-12-24; sac recipe 2026-12-23; action penalty: slide_crossq_action_l2.toml, 57f91bc; 100 eval episodes / 20k" \
+  --subtitle "crossq-reduced 2026-12-24; sac recipe 2026-12-23; action penalty (57f91bc) and PIPER (160a4fc) 2026-12-24; 100 eval episodes / 20k" \
   --series "CrossQ, goal error=docs/results/energy/FetchSlide-v4-crossq-goalerr-42.metrics.csv" \
   --series "SAC (stopped at 320k)=docs/results/energy/FetchSlide-v4-sac-utd1-energy-42.partial.metrics.csv" \
   --series "CrossQ, action penalty 1.0 (stopped at 136k)=docs/results/energy/FetchSlide-v4-crossq-l2-42.partial.metrics.csv" \
+  --series "PIPER-CrossQ (stopped at 172k)=docs/results/energy/FetchSlide-v4-crossq-piper-42.partial.metrics.csv" \
   --out docs/results/energy/slide-crossq
 target/release/piper plot \
   --title "FetchPush-v4, CrossQ+HER, no demonstrations, seed 42: the paper's physics" \
