@@ -128,16 +128,29 @@ fn init_logging(json: bool) {
 fn missing_cpu_features() -> Option<String> {
     #[cfg(target_arch = "x86_64")]
     {
-        let mut missing = Vec::new();
-        if cfg!(target_feature = "avx2") && !std::arch::is_x86_feature_detected!("avx2") {
-            missing.push("AVX2");
-        }
-        if cfg!(target_feature = "fma") && !std::arch::is_x86_feature_detected!("fma") {
-            missing.push("FMA");
-        }
-        if cfg!(target_feature = "bmi2") && !std::arch::is_x86_feature_detected!("bmi2") {
-            missing.push("BMI2");
-        }
+        // (name, compiled in, present)
+        let features = [
+            (
+                "AVX2",
+                cfg!(target_feature = "avx2"),
+                std::arch::is_x86_feature_detected!("avx2"),
+            ),
+            (
+                "FMA",
+                cfg!(target_feature = "fma"),
+                std::arch::is_x86_feature_detected!("fma"),
+            ),
+            (
+                "BMI2",
+                cfg!(target_feature = "bmi2"),
+                std::arch::is_x86_feature_detected!("bmi2"),
+            ),
+        ];
+        let missing: Vec<&str> = features
+            .iter()
+            .filter(|(_, built, present)| *built && !*present)
+            .map(|(name, ..)| *name)
+            .collect();
         if !missing.is_empty() {
             return Some(missing.join(", "));
         }
