@@ -184,6 +184,14 @@ pub fn run(args: &Args) -> Result<()> {
                 .collect();
             bail!("{} run(s) failed: {}", list.len(), list.join("; "));
         }
+        if !o.stopped.is_empty() {
+            bail!(
+                "{} run(s) stopped before their budget and are not in the tables: {}; \
+                 rerun the same command to continue them",
+                o.stopped.len(),
+                o.stopped.join(", ")
+            );
+        }
         tracing::info!(
             trained = o.completed,
             already_finished = o.skipped,

@@ -120,8 +120,35 @@ pub struct Outcome {
     pub skipped: usize,
     /// Runs whose child failed, with its log file.
     pub failed: Vec<(String, PathBuf)>,
+    /// Runs whose own process was stopped (signalled alone) before their
+    /// budget: they keep a checkpoint and resume on the next call.
+    pub stopped: Vec<String>,
     /// The signal that interrupted the reproduction, if one did.
     pub interrupted: Option<i32>,
+}
+
+/// How a child that exited ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Ended {
+    /// Its summary reaches the budget.
+    Finished,
+    /// It exited cleanly before the budget (it was sent SIGTERM on its own
+    /// and saved a checkpoint).
+    Stopped,
+    /// It failed.
+    Failed,
+}
+
+/// Classifies `job`'s exited child from its exit status and its summary.
+fn ended(job: &Job, success: bool) -> Ended {
+    if !success {
+        return Ended::Failed;
+    }
+    match run_dir::summary_env_steps(&job.dir) {
+        Ok(Some(s)) if s >= job.config.run.steps => Ended::Finished,
+        Ok(Some(_)) => Ended::Stopped,
+        _ => Ended::Failed,
+    }
 }
 
 struct Running {
@@ -138,6 +165,7 @@ pub fn run(exe: &Path, jobs: &[Job], parallel: usize) -> Result<Outcome> {
         completed: 0,
         skipped: 0,
         failed: Vec::new(),
+        stopped: Vec::new(),
         interrupted: None,
     };
     for (i, job) in jobs.iter().enumerate() {
@@ -146,7 +174,18 @@ pub fn run(exe: &Path, jobs: &[Job], parallel: usize) -> Result<Outcome> {
             s => pending.push((i, s)),
         }
     }
-    let total_steps: u64 = pending.iter().map(|&(i, _)| jobs[i].config.run.steps).sum();
+    // Steps still to go, counted from each run's last evaluation as the
+    // progress below is.
+    let total_steps: u64 = pending
+        .iter()
+        .map(|&(i, _)| {
+            let job = &jobs[i];
+            job.config
+                .run
+                .steps
+                .saturating_sub(run_dir::last_eval_steps(&job.dir))
+        })
+        .sum();
     tracing::info!(
         runs = jobs.len(),
         finished = outcome.skipped,
@@ -200,13 +239,27 @@ pub fn run(exe: &Path, jobs: &[Job], parallel: usize) -> Result<Outcome> {
                 Some(status) => {
                     let job = &jobs[r.job];
                     done_steps += job.config.run.steps.saturating_sub(r.started_at_steps);
-                    if status.success() {
-                        outcome.completed += 1;
-                        tracing::info!(run = %job.name, "run: finished");
-                    } else {
-                        let log = job.dir.join("train.log");
-                        tracing::error!(run = %job.name, %status, log = %log.display(), "run: failed");
-                        outcome.failed.push((job.name.clone(), log));
+                    let log = job.dir.join("train.log");
+                    match ended(job, status.success()) {
+                        Ended::Finished => {
+                            outcome.completed += 1;
+                            tracing::info!(run = %job.name, "run: finished");
+                        }
+                        Ended::Stopped => {
+                            tracing::warn!(
+                                run = %job.name,
+                                env_steps = run_dir::last_eval_steps(&job.dir),
+                                of = job.config.run.steps,
+                                log = %log.display(),
+                                "run: stopped before its budget (its process was signalled); \
+                                 it keeps its checkpoint: rerun the same command to continue"
+                            );
+                            outcome.stopped.push(job.name.clone());
+                        }
+                        Ended::Failed => {
+                            tracing::error!(run = %job.name, %status, log = %log.display(), "run: failed");
+                            outcome.failed.push((job.name.clone(), log));
+                        }
                     }
                     running.swap_remove(k);
                 }
@@ -252,5 +305,37 @@ fn format_duration(s: f64) -> String {
         (0, 0, sec) => format!("{sec}s"),
         (0, m, sec) => format!("{m}m{sec:02}s"),
         (h, m, sec) => format!("{h}h{m:02}m{sec:02}s"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(dir: &Path) -> Job {
+        let toml = "[run]\ntask = \"FetchReach-v4\"\nalgo = \"sac\"\nsteps = 1000\n";
+        Job {
+            name: "FetchReach-v4-sac-baseline-42".into(),
+            dir: dir.to_path_buf(),
+            config: TrainConfig::from_toml(toml, "test").expect("config"),
+        }
+    }
+
+    #[test]
+    fn a_clean_exit_short_of_the_budget_is_stopped_not_finished() {
+        let dir = std::env::temp_dir().join(format!("piper-runner-ended-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("mkdir");
+        let j = job(&dir);
+        assert_eq!(ended(&j, true), Ended::Failed, "no summary at all");
+        std::fs::write(
+            dir.join("summary.json"),
+            r#"{"env_steps":600,"interrupted":"signal 15"}"#,
+        )
+        .expect("write");
+        assert_eq!(ended(&j, true), Ended::Stopped);
+        assert_eq!(ended(&j, false), Ended::Failed);
+        std::fs::write(dir.join("summary.json"), r#"{"env_steps":1000}"#).expect("write");
+        assert_eq!(ended(&j, true), Ended::Finished);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
