@@ -1,5 +1,6 @@
-"""Observation-only scripted controllers for FetchPush-v4 and FetchPickAndPlace-v4, written and
-tuned on Gymnasium-Robotics / MuJoCo 3.11 only, then (optionally) run unchanged in `piper env`.
+"""Observation-only scripted controllers for FetchPush-v4, FetchPickAndPlace-v4 and FetchSlide-v4,
+written and tuned on Gymnasium-Robotics / MuJoCo 3.11 only, then (optionally) run unchanged in
+`piper env`.
 
 Protocol
 - Episodes seeded 0..N-1 (default 100), 50 steps each. MuJoCo: `env.reset(seed)`, then the
@@ -12,10 +13,13 @@ Protocol
 - Push: go (above the table) to a point behind the cube on the goal-cube line, descend to cube
   height, push along the line with a lateral correction, back off and re-approach if the cube
   slips off the fingers. PickAndPlace: open, move above the cube, descend, close, lift, carry to
-  the goal and hold.
+  the goal and hold. Slide: line up behind the puck as Push does, push it toward the goal at a
+  speed read off the puck travel per strike speed measured on MuJoCo first (`calibrate`, seeds
+  1000-1019), then hold still while it slides.
 
 Usage (repo root; pip install mujoco==3.11.0 gymnasium-robotics==1.4.2 numpy):
-  python3 bench/mujoco_scripted.py [--episodes 100] [--tasks push,pnp] [--piper target/release/piper]
+  python3 bench/mujoco_scripted.py [--episodes 100] [--tasks push,pnp,slide] [--piper target/release/piper]
+  python3 bench/mujoco_scripted.py --strike-curve --piper target/release/piper   # Slide: travel per speed
 """
 import argparse, json, os, subprocess, sys
 
@@ -129,7 +133,77 @@ class PickPlaceController:
         return a
 
 
-TASKS = {"push": ("FetchPush-v4", PushController), "pnp": ("FetchPickAndPlace-v4", PickPlaceController)}
+class SlideController:
+    """Strike the puck toward the goal: line up behind it (as Push does), push it along the
+    puck-goal line at action speed `v` for PUSH metres of gripper travel past contact, then hold
+    still (a = 0) while it slides. `v` comes from the remaining distance through `curve`, the
+    puck travel per speed measured on MuJoCo (`calibrate`)."""
+    BEHIND = 0.06
+    CONTACT = 0.038    # grip site to puck centre at contact (0.025 puck + finger half 0.0135)
+    PUSH = 0.06        # gripper travel past contact while pushing
+    SAFE_DZ = 0.08
+    CLEAR = 0.065
+    _low_path_clear = PushController._low_path_clear
+
+    def __init__(self, curve=None, speed=None):
+        self.curve, self.speed = curve, speed
+
+    def reset(self):
+        self.phase, self.v, self.d, self.start = "approach", None, None, None
+
+    def _speed(self, dist):
+        if self.speed is not None:
+            return self.speed
+        vs, ds = self.curve
+        return float(np.interp(dist, ds, vs))
+
+    def __call__(self, o, goal):
+        grip, obj = o[0:3], o[3:6]
+        a = np.zeros(4)
+        if self.phase == "hold":
+            return a
+        if self.phase == "strike":
+            d = self.d
+            rel = grip[:2] - self.start[:2]
+            along, lat = rel @ d, rel @ np.array([-d[1], d[0]])
+            if along > -self.CONTACT + self.PUSH:
+                self.phase = "hold"
+                return a
+            a[:2] = self.v * d - 10.0 * lat * np.array([-d[1], d[0]])
+            a[2] = GAIN * (self.start[2] + 0.002 - grip[2])
+            return np.clip(a, -1, 1)
+        to_goal = goal[:2] - obj[:2]
+        dist = np.linalg.norm(to_goal)
+        d = to_goal / dist if dist > 1e-6 else np.array([1.0, 0.0])
+        behind = obj[:2] - self.BEHIND * d
+        push_z = obj[2] + 0.002
+        far = np.linalg.norm(grip[:2] - behind) > 0.01
+        if far and not self._low_path_clear(grip[:2], behind, obj[:2]):
+            safe = obj[2] + self.SAFE_DZ
+            if grip[2] < safe - 0.015:
+                a[:3] = p_ctrl([grip[0], grip[1], safe + 0.01], grip)
+            else:
+                a[:3] = p_ctrl([behind[0], behind[1], safe], grip)
+            return a
+        a[:3] = p_ctrl([behind[0], behind[1], push_z], grip)
+        if not far and abs(grip[2] - push_z) < 0.01 and np.abs(o[20:23]).max() < 0.01:
+            self.phase, self.d, self.start = "strike", d, obj.copy()
+            self.v = self._speed(dist)
+        return a
+
+
+def calibrate(seeds=range(1000, 1020), speeds=np.linspace(0.2, 1.0, 9)):
+    """The puck's mean travel per strike speed on MuJoCo (FetchSlide-v4), for SlideController."""
+    mj = MujocoEnv("FetchSlide-v4")
+    starts = [(s, *mj.sample(s)) for s in seeds]
+    travel = [np.mean([run(mj, SlideController(speed=v), *st)[1] for st in starts]) for v in speeds]
+    # np.interp needs increasing travel: keep the monotone part of the curve.
+    keep = [0] + [i for i in range(1, len(speeds)) if travel[i] > max(travel[:i])]
+    return np.asarray(speeds)[keep], np.asarray(travel)[keep]
+
+
+TASKS = {"push": ("FetchPush-v4", PushController), "pnp": ("FetchPickAndPlace-v4", PickPlaceController),
+         "slide": ("FetchSlide-v4", SlideController)}
 
 
 class MujocoEnv:
@@ -186,15 +260,43 @@ def run(env, ctrl, seed, goal, obj):
     return float(np.linalg.norm(ag - g) < 0.05), float(np.linalg.norm(ag - ag0))
 
 
+def strike_curve(piper, seeds=range(1000, 1020), speeds=np.linspace(0.2, 1.0, 9)):
+    """FetchSlide: the puck's travel after the same strike at each speed, MuJoCo beside piper
+    (paired episodes: the calibration seeds of `calibrate`)."""
+    mj, pe = MujocoEnv("FetchSlide-v4"), PiperEnv(piper, "FetchSlide-v4")
+    starts = [(s, *mj.sample(s)) for s in seeds]
+    print(f"strike speed -> puck travel (m), mean ± sd over {len(starts)} paired episodes")
+    print(f"{'speed':>5s} {'MuJoCo':>15s} {'piper':>15s} {'ratio':>6s}")
+    try:
+        for v in speeds:
+            a = [run(mj, SlideController(speed=v), *st)[1] for st in starts]
+            b = [run(pe, SlideController(speed=v), *st)[1] for st in starts]
+            print(f"{v:5.1f} {np.mean(a):7.3f} ± {np.std(a):.3f} {np.mean(b):7.3f} ± {np.std(b):.3f} "
+                  f"{np.mean(b) / np.mean(a):6.2f}", flush=True)
+    finally:
+        pe.close()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--strike-curve", action="store_true",
+                    help="FetchSlide only: puck travel per strike speed, MuJoCo beside --piper")
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--tasks", default="push,pnp")
     ap.add_argument("--piper", default=None, help="path of the piper binary (optional)")
     args = ap.parse_args()
+    if args.strike_curve:
+        if not args.piper:
+            ap.error("--strike-curve needs --piper")
+        return strike_curve(args.piper)
     print(f"{'task':22s} {'episodes':>8s} {'MuJoCo':>8s}" + (f" {'piper':>8s} {'both':>6s} {'only MJ':>8s} {'only piper':>10s}" if args.piper else ""))
     for key in args.tasks.split(","):
         task, C = TASKS[key]
+        if key == "slide":
+            vs, ds = calibrate()
+            print("  strike speed -> puck travel on MuJoCo (m): "
+                  + ", ".join(f"{v:.1f}: {d:.3f}" for v, d in zip(vs, ds)), flush=True)
+            C = lambda vs=vs, ds=ds: SlideController((vs, ds))
         mj = MujocoEnv(task)
         starts = [mj.sample(s) for s in range(args.episodes)]
         s_mj = np.array([run(mj, C(), s, *starts[s])[0] for s in range(args.episodes)])

@@ -421,7 +421,10 @@ mod tests {
             .chunks(4)
             .filter(|a| a[..3].iter().any(|v| v.abs() > 0.3))
             .count();
-        assert!(moving > 50, "scripted motion in {moving} of 100 steps");
+        // (49 of 100 since the object's contacts have MuJoCo's pyramidal
+        // friction cone and the cube reaches the goal sooner; 0 for the zero
+        // policy.)
+        assert!(moving > 30, "scripted motion in {moving} of 100 steps");
         assert!(demo.iter().all(|v| v.abs() <= 1.0));
         // demo_share 0 draws nothing: the zero policy's actions exactly.
         assert!(

@@ -4,7 +4,8 @@
 //! rapier stores, per solver contact point, the normal impulse and (with
 //! [`FrictionModel::Coulomb`], which multibody contacts always use) the two
 //! friction impulses, summed over the substeps of the step, in the basis
-//! `d = −n`, `t₁ = d.orthonormal_vector()`, `t₂ = d × t₁`, all acting on
+//! `d = −n`, `t₁ = d.mujoco_tangent()` (MuJoCo's contact frame, the edges of
+//! the pyramidal friction cone the vendored rapier solves), `t₂ = d × t₁`, all acting on
 //! collider 1's body (collider 2's body gets the opposite). The solver
 //! applies them at `com + dp` with the lever arm `dp` frozen at the pair's
 //! last narrow-phase update and `com` the body's centre of mass at the start
@@ -123,7 +124,7 @@ pub(crate) fn collect(
         }
         for m in pair.solver_manifolds() {
             let d1 = -m.data.normal;
-            let t1 = d1.orthonormal_vector();
+            let t1 = d1.mujoco_tangent();
             let t2 = d1.cross(t1);
             for sc in &m.data.solver_contacts {
                 let cid = sc.contact_indices()[0] as usize;

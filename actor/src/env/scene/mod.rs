@@ -41,7 +41,11 @@
 //! - **Contacts**: geom → collider (box, sphere, capsule, cylinder; a plane is
 //!   the top face of a 100 m box), friction = `friction[0]` combined with
 //!   [`SceneOptions::friction_combine`] (MuJoCo takes the max), restitution 0,
-//!   per-point Coulomb friction; MuJoCo's soft contacts, margins, torsional and
+//!   per-point Coulomb friction, with MuJoCo's pyramidal cone
+//!   (`|f₁| + |f₂| ≤ μN` along the tangents of MuJoCo's contact frame) for
+//!   contacts between rigid bodies (the object against the table) and
+//!   rapier's round cone for the robot's (`vendor/README.md`, fourth change);
+//!   MuJoCo's soft contacts, margins, torsional and
 //!   rolling friction are not reproduced, and rapier leaves penetrations below
 //!   its 5 mm slop (`normalized_allowed_linear_error`) uncorrected (a resting
 //!   contact then carries only the force needed to stop the approach). Geoms with `contype = conaffinity = 0`
