@@ -38,6 +38,23 @@ def p_ctrl(target, grip, gain=GAIN, vmax=1.0):
     return a * (vmax / n) if n > vmax else a
 
 
+def line_up(ctrl, grip, obj, behind, push_z, tol):
+    """Drive the grip to `behind` at `push_z`, lifting over the object (to SAFE_DZ above it)
+    when the low path would brush it (`ctrl._low_path_clear`). Returns (action, arrived):
+    arrived once within `tol` (xy) and 1 cm (z) of the approach point."""
+    a = np.zeros(4)
+    far = np.linalg.norm(grip[:2] - behind) > tol
+    if far and not ctrl._low_path_clear(grip[:2], behind, obj[:2]):
+        safe = obj[2] + ctrl.SAFE_DZ
+        if grip[2] < safe - 0.015:
+            a[:3] = p_ctrl([grip[0], grip[1], safe + 0.01], grip)
+        else:
+            a[:3] = p_ctrl([behind[0], behind[1], safe], grip)
+        return a, False
+    a[:3] = p_ctrl([behind[0], behind[1], push_z], grip)
+    return a, not far and abs(grip[2] - push_z) < 0.01
+
+
 class PushController:
     """State machine on the observation only; `reset()` before each episode."""
     BEHIND = 0.06      # approach point: this far behind the cube centre along the push line
@@ -71,17 +88,8 @@ class PushController:
         if self.phase == "done":
             self.phase = "approach"
         if self.phase == "approach":
-            far = np.linalg.norm(grip[:2] - behind) > 0.02
-            if far and not self._low_path_clear(grip[:2], behind, obj[:2]):
-                # Travel above the cube: lift first, then move over at SAFE_DZ.
-                safe = obj[2] + self.SAFE_DZ
-                if grip[2] < safe - 0.015:
-                    a[:3] = p_ctrl([grip[0], grip[1], safe + 0.01], grip)
-                else:
-                    a[:3] = p_ctrl([behind[0], behind[1], safe], grip)
-                return a
-            a[:3] = p_ctrl([behind[0], behind[1], push_z], grip)
-            if not far and abs(grip[2] - push_z) < 0.01:
+            a, arrived = line_up(self, grip, obj, behind, push_z, tol=0.02)
+            if arrived:
                 self.phase = "push"
             return a
         # push: aim the fingers at contact behind the cube, then beyond it toward the goal.
@@ -177,16 +185,8 @@ class SlideController:
         d = to_goal / dist if dist > 1e-6 else np.array([1.0, 0.0])
         behind = obj[:2] - self.BEHIND * d
         push_z = obj[2] + 0.002
-        far = np.linalg.norm(grip[:2] - behind) > 0.01
-        if far and not self._low_path_clear(grip[:2], behind, obj[:2]):
-            safe = obj[2] + self.SAFE_DZ
-            if grip[2] < safe - 0.015:
-                a[:3] = p_ctrl([grip[0], grip[1], safe + 0.01], grip)
-            else:
-                a[:3] = p_ctrl([behind[0], behind[1], safe], grip)
-            return a
-        a[:3] = p_ctrl([behind[0], behind[1], push_z], grip)
-        if not far and abs(grip[2] - push_z) < 0.01 and np.abs(o[20:23]).max() < 0.01:
+        a, arrived = line_up(self, grip, obj, behind, push_z, tol=0.01)
+        if arrived and np.abs(o[20:23]).max() < 0.01:
             self.phase, self.d, self.start = "strike", d, obj.copy()
             self.v = self._speed(dist)
         return a
