@@ -305,6 +305,11 @@ fn a_smoke_reproduction_writes_report_results_and_plots() {
     for run in runs {
         assert_eq!(run["status"], "finished", "{run}");
         assert_eq!(run["seed"], 42, "smoke's default seed");
+        assert_eq!(
+            run["env_physics"],
+            piper_actor::env::PHYSICS_REVISION,
+            "{run}"
+        );
         let m = &run["metrics"];
         for k in ["action_smoothness", "gripper_jerk", "energy_j"] {
             assert!(f(&m[k]) >= 0.0, "{k}: {m}");
@@ -315,6 +320,13 @@ fn a_smoke_reproduction_writes_report_results_and_plots() {
         assert!(csv.starts_with(HEADER), "{csv}");
     }
     let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+    assert!(
+        report.contains(&format!(
+            "- env physics: revision {}: 8 finished runs\n",
+            piper_actor::env::PHYSICS_REVISION
+        )),
+        "every run records the env physics it was trained on: {report}"
+    );
     assert!(
         !report.contains("configuration is not this budget's"),
         "{report}"

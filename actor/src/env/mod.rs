@@ -2,6 +2,17 @@
 //! rapier3d: task definitions, rewards, observations, the physics scene built
 //! from the oracle's model, and the low-level controllers.
 
+/// The revision of the simulated physics, recorded in every run
+/// (`summary.json`'s `env_physics`) so that results from different physics
+/// are not pooled and a checkpoint is not resumed under other physics.
+/// Bump it with any change that alters trajectories.
+///
+/// - 1: rapier's round friction cone on every contact (every run before
+///   2026-12-24's commit c923327; such runs record no revision).
+/// - 2: MuJoCo's pyramidal cone on the object's contacts
+///   (`vendor/README.md`, rapier's fourth change).
+pub const PHYSICS_REVISION: u32 = 2;
+
 pub mod annotate;
 pub mod control;
 pub mod fetch;

@@ -95,6 +95,8 @@ pub struct RunResult {
     pub last_eval_steps: u64,
     /// Metrics (finished runs only).
     pub metrics: Option<RunMetrics>,
+    /// The env physics revision the run records (`None`: not recorded).
+    pub env_physics: Option<u32>,
 }
 
 /// Mean ± std and IQM [95 % CI] over seeds.
@@ -319,6 +321,7 @@ pub fn aggregate(runs: &[(RunSpec, RunDir)], resamples: usize) -> Aggregates {
             budget_steps: dir.config.as_ref().map(|c| c.run.steps),
             last_eval_steps: dir.rows.last().map_or(0, |r| r.env_steps),
             metrics,
+            env_physics: dir.env_physics,
         });
     }
     let mut out_cells = Vec::new();

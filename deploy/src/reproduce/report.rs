@@ -305,6 +305,33 @@ fn comparisons(out: &mut String, cmps: &[&Comparison]) {
 }
 
 /// The whole report.
+/// How many finished runs were trained on each env physics revision
+/// (`piper_actor::env::PHYSICS_REVISION`), and which ones recorded none.
+fn physics_line(runs: &[super::aggregate::RunResult]) -> String {
+    let mut by: std::collections::BTreeMap<Option<u32>, usize> = Default::default();
+    for r in runs.iter().filter(|r| r.status == "finished") {
+        *by.entry(r.env_physics).or_default() += 1;
+    }
+    if by.is_empty() {
+        return "no finished runs".into();
+    }
+    let parts: Vec<String> = by
+        .iter()
+        .map(|(rev, n)| match rev {
+            Some(r) => format!("revision {r}: {n} finished runs"),
+            None => format!(
+                "not recorded: {n} finished runs (from before the record, \
+                 revision 1 unless their notes say otherwise)"
+            ),
+        })
+        .collect();
+    let mut line = parts.join("; ");
+    if by.len() > 1 {
+        line += " — **runs of different physics are pooled in the tables below**";
+    }
+    line
+}
+
 pub fn render(h: &Header, agg: &Aggregates, paper: &Paper, plots: &[PlotRef]) -> String {
     let mut out = String::new();
     let (fin, unf, not) = agg
@@ -333,6 +360,7 @@ pub fn render(h: &Header, agg: &Aggregates, paper: &Paper, plots: &[PlotRef]) ->
         out,
         "- runs: {fin} finished, {unf} unfinished, {not} not run (each a run directory under `runs/`)"
     );
+    let _ = writeln!(out, "- env physics: {}", physics_line(&agg.runs));
     if !h.foreign.is_empty() {
         let _ = writeln!(
             out,

@@ -54,6 +54,9 @@ pub struct RunDir {
     pub config: Option<TrainConfig>,
     /// The evaluations so far.
     pub rows: Vec<EvalRow>,
+    /// The env physics revision `summary.json` records (`None`: no summary,
+    /// or a run from before the record).
+    pub env_physics: Option<u32>,
 }
 
 impl RunDir {
@@ -65,6 +68,7 @@ impl RunDir {
                 status: Status::NotRun,
                 config: None,
                 rows: Vec::new(),
+                env_physics: None,
             });
         }
         let text = std::fs::read_to_string(&cfg_path)
@@ -85,7 +89,28 @@ impl RunDir {
             },
             config: Some(config),
             rows,
+            env_physics: summary_env_physics(dir)?,
         })
+    }
+}
+
+/// `env_physics` of `dir/summary.json`, if the file and the field exist.
+pub fn summary_env_physics(dir: &Path) -> Result<Option<u32>> {
+    let path = dir.join("summary.json");
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("read {}", path.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("parse {}", path.display()))?;
+    match v.get("env_physics") {
+        None | Some(serde_json::Value::Null) => Ok(None),
+        Some(x) => x
+            .as_u64()
+            .and_then(|r| u32::try_from(r).ok())
+            .map(Some)
+            .with_context(|| format!("{}: env_physics is not a revision number", path.display())),
     }
 }
 

@@ -171,6 +171,11 @@ pub struct Summary {
     pub rejected: u64,
     /// Best success seen.
     pub best_success: f64,
+    /// The env physics revision the run was trained on
+    /// ([`piper_actor::env::PHYSICS_REVISION`]); absent in runs from before
+    /// it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub env_physics: Option<u32>,
     /// Why the run stopped before `run.steps` (signal, shutdown request),
     /// if it did; `--resume` continues it.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -26,6 +26,7 @@
 use super::checkpoint;
 use super::metrics::{Means, MetricsCsv, Row, Summary, evaluate_policy, log_eval, metric_columns};
 use anyhow::{Context, Result, anyhow, bail};
+use piper_actor::env::PHYSICS_REVISION;
 use piper_actor::env::control::ControlMode;
 use piper_actor::env::fetch::{EnvConfig, FetchEnv, Preset};
 use piper_actor::env::reward::compute_reward;
@@ -94,6 +95,30 @@ pub fn check_fresh(out: &Path, resume: bool) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Refuses to resume a checkpoint (`path`) trained on other env physics
+/// than this binary's; one that recorded none (it predates the record) is
+/// resumed with a warning.
+fn check_physics_revision(recorded: Option<u32>, path: &Path) -> Result<()> {
+    match recorded {
+        Some(r) if r == PHYSICS_REVISION => Ok(()),
+        Some(r) => bail!(
+            "--resume: {} was trained on env physics revision {r}, this binary simulates \
+             revision {PHYSICS_REVISION} (piper_actor::env::PHYSICS_REVISION): resume it with \
+             the binary it was started with, or start a new run",
+            path.display()
+        ),
+        None => {
+            tracing::warn!(
+                checkpoint = %path.display(),
+                revision = PHYSICS_REVISION,
+                "--resume: the checkpoint records no env physics revision (it predates the \
+                 record); resuming under this binary's revision"
+            );
+            Ok(())
+        }
+    }
 }
 
 /// What `checkpoint/trainer.json` holds: the run loop's state.
@@ -201,12 +226,17 @@ impl RunLoop {
             let path = dir.join("trainer.json");
             let text = std::fs::read_to_string(&path)
                 .with_context(|| format!("read {}", path.display()))?;
-            serde_json::from_str(&text).with_context(|| format!("parse {}", path.display()))?
+            let state: RunState =
+                serde_json::from_str(&text).with_context(|| format!("parse {}", path.display()))?;
+            check_physics_revision(state.summary.env_physics, &path)?;
+            state
         } else {
-            RunState {
+            let mut state = RunState {
                 next_checkpoint: cfg.run.checkpoint_every,
                 ..RunState::default()
-            }
+            };
+            state.summary.env_physics = Some(PHYSICS_REVISION);
+            state
         };
         let metrics =
             MetricsCsv::open(out, metric_columns(&cfg), resume.then_some(state.next_eval))?;
@@ -409,5 +439,27 @@ impl RunLoop {
         }
         self.state.summary.write(&self.out)?;
         Ok(self.state.summary.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_checkpoint_of_other_physics_is_not_resumed() {
+        let path = Path::new("run/checkpoint/trainer.json");
+        assert!(check_physics_revision(Some(PHYSICS_REVISION), path).is_ok());
+        assert!(
+            check_physics_revision(None, path).is_ok(),
+            "unrecorded: a warning"
+        );
+        let e =
+            check_physics_revision(Some(PHYSICS_REVISION + 1), path).expect_err("another revision");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("run/checkpoint/trainer.json") && msg.contains("revision"),
+            "{msg}"
+        );
     }
 }
