@@ -46,6 +46,13 @@ target/release/piper plot \
   --series "PIPER-CrossQ (stopped at 172k)=docs/results/energy/FetchSlide-v4-crossq-piper-42.partial.metrics.csv" \
   --out docs/results/energy/slide-crossq
 target/release/piper plot \
+  --title "FetchSlide-v4, CrossQ+HER, no demos, seed 42: round vs pyramidal friction cone" \
+  --subtitle "100 eval episodes / 20k steps; round cone: 8df1b82/ab20c13; pyramid (env physics revision 2): c923327; 2026-12-24" \
+  --series "round cone=docs/results/energy/FetchSlide-v4-crossq-goalerr-42.metrics.csv" \
+  --series "pyramid=docs/results/energy/FetchSlide-v4-crossq-pyramid-42.metrics.csv" \
+  --series "pyramid, random_eps 0.1 (stopped at 222k)=docs/results/energy/FetchSlide-v4-crossq-pyr-eps01-42.partial.metrics.csv" \
+  --out docs/results/energy/slide-pyramid
+target/release/piper plot \
   --title "FetchPush-v4, CrossQ+HER, no demonstrations, seed 42: the paper's physics" \
   --subtitle "crossq-reduced (goal error); paper: 0.1 kg, mu 0.5; Gymnasium: 2 kg, mu 1; 100 eval episodes / 20k steps; 2026-12-24" \
   --series "paper physics=docs/results/energy/FetchPush-v4-crossq-goalerr-paper-42.metrics.csv" \
