@@ -4,7 +4,7 @@
 
 use anyhow::{Context, Result, bail};
 use piper_learner::config::TrainConfig;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Where a run is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -94,16 +94,23 @@ impl RunDir {
     }
 }
 
-/// `env_physics` of `dir/summary.json`, if the file and the field exist.
-pub fn summary_env_physics(dir: &Path) -> Result<Option<u32>> {
+/// `dir/summary.json` parsed, with its path, if the file exists.
+fn read_summary(dir: &Path) -> Result<Option<(serde_json::Value, PathBuf)>> {
     let path = dir.join("summary.json");
     if !path.exists() {
         return Ok(None);
     }
     let text =
         std::fs::read_to_string(&path).with_context(|| format!("read {}", path.display()))?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("parse {}", path.display()))?;
+    let v = serde_json::from_str(&text).with_context(|| format!("parse {}", path.display()))?;
+    Ok(Some((v, path)))
+}
+
+/// `env_physics` of `dir/summary.json`, if the file and the field exist.
+pub fn summary_env_physics(dir: &Path) -> Result<Option<u32>> {
+    let Some((v, path)) = read_summary(dir)? else {
+        return Ok(None);
+    };
     match v.get("env_physics") {
         None | Some(serde_json::Value::Null) => Ok(None),
         Some(x) => x
@@ -116,14 +123,9 @@ pub fn summary_env_physics(dir: &Path) -> Result<Option<u32>> {
 
 /// `env_steps` of `dir/summary.json`, if the file exists.
 pub fn summary_env_steps(dir: &Path) -> Result<Option<u64>> {
-    let path = dir.join("summary.json");
-    if !path.exists() {
+    let Some((v, path)) = read_summary(dir)? else {
         return Ok(None);
-    }
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("read {}", path.display()))?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("parse {}", path.display()))?;
+    };
     let steps = v
         .get("env_steps")
         .and_then(serde_json::Value::as_u64)
