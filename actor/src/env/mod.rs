@@ -7,10 +7,13 @@
 /// are not pooled and a checkpoint is not resumed under other physics.
 /// Bump it with any change that alters trajectories.
 ///
-/// - 1: rapier's round friction cone on every contact (every run before
-///   2026-12-24's commit c923327; such runs record no revision).
+/// - 1: rapier's round friction cone on every contact (every run of a
+///   binary before 2026-12-24's commit c923327).
 /// - 2: MuJoCo's pyramidal cone on the object's contacts
 ///   (`vendor/README.md`, rapier's fourth change).
+///
+/// Binaries before 8ea5e7d record no revision: their runs are revision 1,
+/// or 2 for those of c923327 … 8ea5e7d.
 pub const PHYSICS_REVISION: u32 = 2;
 
 pub mod annotate;
