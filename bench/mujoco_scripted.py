@@ -192,11 +192,21 @@ class SlideController:
         return a
 
 
-def calibrate(seeds=range(1000, 1020), speeds=np.linspace(0.2, 1.0, 9)):
+STRIKE_SEEDS = range(1000, 1020)           # calibration episodes, apart from the test seeds 0..N-1
+STRIKE_SPEEDS = np.linspace(0.2, 1.0, 9)
+
+
+def strike_travels(env, starts, v):
+    """The puck's travel in each of the episodes `starts` after a strike at speed `v`."""
+    return [run(env, SlideController(speed=v), *st)[1] for st in starts]
+
+
+def calibrate():
     """The puck's mean travel per strike speed on MuJoCo (FetchSlide-v4), for SlideController."""
     mj = MujocoEnv("FetchSlide-v4")
-    starts = [(s, *mj.sample(s)) for s in seeds]
-    travel = [np.mean([run(mj, SlideController(speed=v), *st)[1] for st in starts]) for v in speeds]
+    starts = [(s, *mj.sample(s)) for s in STRIKE_SEEDS]
+    speeds = STRIKE_SPEEDS
+    travel = [np.mean(strike_travels(mj, starts, v)) for v in speeds]
     # np.interp needs increasing travel: keep the monotone part of the curve.
     keep = [0] + [i for i in range(1, len(speeds)) if travel[i] > max(travel[:i])]
     return np.asarray(speeds)[keep], np.asarray(travel)[keep]
@@ -260,17 +270,16 @@ def run(env, ctrl, seed, goal, obj):
     return float(np.linalg.norm(ag - g) < 0.05), float(np.linalg.norm(ag - ag0))
 
 
-def strike_curve(piper, seeds=range(1000, 1020), speeds=np.linspace(0.2, 1.0, 9)):
+def strike_curve(piper):
     """FetchSlide: the puck's travel after the same strike at each speed, MuJoCo beside piper
     (paired episodes: the calibration seeds of `calibrate`)."""
     mj, pe = MujocoEnv("FetchSlide-v4"), PiperEnv(piper, "FetchSlide-v4")
-    starts = [(s, *mj.sample(s)) for s in seeds]
+    starts = [(s, *mj.sample(s)) for s in STRIKE_SEEDS]
     print(f"strike speed -> puck travel (m), mean ± sd over {len(starts)} paired episodes")
     print(f"{'speed':>5s} {'MuJoCo':>15s} {'piper':>15s} {'ratio':>6s}")
     try:
-        for v in speeds:
-            a = [run(mj, SlideController(speed=v), *st)[1] for st in starts]
-            b = [run(pe, SlideController(speed=v), *st)[1] for st in starts]
+        for v in STRIKE_SPEEDS:
+            a, b = strike_travels(mj, starts, v), strike_travels(pe, starts, v)
             print(f"{v:5.1f} {np.mean(a):7.3f} ± {np.std(a):.3f} {np.mean(b):7.3f} ± {np.std(b):.3f} "
                   f"{np.mean(b) / np.mean(a):6.2f}", flush=True)
     finally:

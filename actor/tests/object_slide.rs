@@ -45,7 +45,7 @@ fn tolerance(case: &Value) -> f64 {
     let cube = case["model"].as_str() == Some("cube_slide.xml");
     if cube && angle.rem_euclid(90.0) != 45.0 {
         0.45
-    } else if angle == 135.0 && !cube || spin != 0.0 {
+    } else if (angle == 135.0 && !cube) || spin != 0.0 {
         0.25
     } else {
         0.12
@@ -70,11 +70,8 @@ fn sliding_objects_follow_mujocos_pyramidal_friction() -> TestResult {
         let model = piper_oracle::mjcf::load(fixtures().join(file))?;
         let mut scene = Scene::build(&model, &SceneOptions::default())?;
         let (mut qpos, mut qvel) = (vec![0.0; model.nq], vec![0.0; model.nv]);
-        scene.set_state(
-            &floats(&case["start"]["qpos"])?,
-            &floats(&case["start"]["qvel"])?,
-        )?;
         let p0 = floats(&case["start"]["qpos"])?;
+        scene.set_state(&p0, &floats(&case["start"]["qvel"])?)?;
         let mut line = String::new();
         for (k, want) in case["xy"].as_array().ok_or("xy")?.iter().enumerate() {
             for _ in 0..every {
@@ -88,17 +85,13 @@ fn sliding_objects_follow_mujocos_pyramidal_friction() -> TestResult {
             let tol = 0.015_f64.max(share * travel);
             worst = worst.max(err / tol);
             if err > tol {
+                let t = (k + 1) as f64 * every as f64 * 0.002;
+                let (x, y, mx, my) = (qpos[0], qpos[1], want[0], want[1]);
+                let (e_mm, tol_mm) = (1e3 * err, 1e3 * tol);
                 failures.push(format!(
-                "{label}: at {:.1} s the puck is at ({:.4}, {:.4}), MuJoCo's at ({:.4}, {:.4}): \
-                 {:.1} mm apart (tolerance {:.1} mm)",
-                (k + 1) as f64 * every as f64 * 0.002,
-                qpos[0],
-                qpos[1],
-                want[0],
-                want[1],
-                1e3 * err,
-                1e3 * tol
-            ));
+                    "{label}: at {t:.1} s the object is at ({x:.4}, {y:.4}), MuJoCo's at \
+                     ({mx:.4}, {my:.4}): {e_mm:.1} mm apart (tolerance {tol_mm:.1} mm)"
+                ));
             }
         }
         println!("{label}: error / travel (mm) every 0.1 s:{line}");

@@ -304,7 +304,6 @@ fn comparisons(out: &mut String, cmps: &[&Comparison]) {
     out.push('\n');
 }
 
-/// The whole report.
 /// How many finished runs were trained on each env physics revision
 /// (`piper_actor::env::PHYSICS_REVISION`), and which ones recorded none.
 fn physics_line(runs: &[super::aggregate::RunResult]) -> String {
@@ -332,6 +331,7 @@ fn physics_line(runs: &[super::aggregate::RunResult]) -> String {
     line
 }
 
+/// The whole report.
 pub fn render(h: &Header, agg: &Aggregates, paper: &Paper, plots: &[PlotRef]) -> String {
     let mut out = String::new();
     let (fin, unf, not) = agg
