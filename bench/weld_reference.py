@@ -20,7 +20,8 @@ Protocol
   a robot geom (body name `robot0:*`) and the table geom; `robot_contact[t]` = whether any contact
   between a robot geom and anything other than the permanent base_link-floor contacts was in
   MuJoCo's contact list (distance < margin, i.e. within 1 mm) during any substep of step t.
-- Scenarios: free_space, impulse, table_press, table_slide, cube_push, random_reach, random_push
+- Scenarios: free_space, impulse, table_press, table_slide, cube_push, random_reach, random_push,
+  puck_strike
   (see `scenarios()`); the summary table printed at the end is comparable with
   the weld measurements behind `actor/src/env/control.rs` (MuJoCo 3.11, FetchPush-v4).
 
@@ -44,7 +45,10 @@ N_SUB = 20
 # the cube's near face is then 15 mm ahead of the grip site, ~0.8 mm (inside the 1 mm contact margin)
 # from the fingers' front edge. The a = 1 travel is chaotic in dx (+-6 mm between neighbouring mm).
 CUBE_DX = 0.040
-FAR_OBJECT_DY = 0.25  # table_press / table_slide: object moved out of the way to grip + (0, 0.25)
+FAR_OBJECT_DY = 0.25
+# puck_strike: the calibration episodes of bench/mujoco_scripted.py (its STRIKE_SEEDS), two speeds.
+PUCK_STRIKE_SEEDS = range(1000, 1010)
+PUCK_STRIKE_SPEEDS = (1.0, 0.7)  # table_press / table_slide: object moved out of the way to grip + (0, 0.25)
 
 _ENVS = {}
 
@@ -183,7 +187,33 @@ def scenarios():
     acts = np.round(np.random.default_rng(0).uniform(-1, 1, size=(200, 50, 4)), 4)
     for e in range(200):
         eps.append(run_episode(f"random_push_{e}", "random_push", "FetchPush-v4", e, acts[e]))
+    # 8. puck_strike: FetchSlide seeds PUCK_STRIKE_SEEDS, puck/goal as sampled; the actions are
+    #    those bench/mujoco_scripted.py's SlideController takes on MuJoCo when it strikes the
+    #    puck at speed v (line up behind it, strike towards the goal, hold still).
+    for v in PUCK_STRIKE_SPEEDS:
+        for e in PUCK_STRIKE_SEEDS:
+            acts = slide_strike_actions(e, v)
+            eps.append(run_episode(f"puck_strike_{v}_{e}", "puck_strike", "FetchSlide-v4", e, acts))
     return eps
+
+
+def slide_strike_actions(seed, speed):
+    """The 50 actions of mujoco_scripted.SlideController(speed) on MuJoCo's FetchSlide episode
+    `seed` (puck and goal as sampled), as applied (rounded to 4 decimals)."""
+    from mujoco_scripted import STEPS, SlideController  # imports this module: import late
+    sim = Sim("FetchSlide-v4")
+    sim.env.reset(seed=seed)
+    goal = [round(float(x), 6) for x in sim.env.goal]
+    obj = [round(float(x), 6) for x in sim.sampled_object()]
+    o = sim.reset(seed, goal, obj)
+    ctrl = SlideController(speed=speed)
+    ctrl.reset()
+    acts = []
+    for _ in range(STEPS):
+        a = np.round(np.clip(ctrl(o["observation"], o["desired_goal"]), -1, 1), 4)
+        acts.append(a)
+        o, _, _ = sim.step(a)
+    return acts
 
 
 def summary(eps):
@@ -225,6 +255,12 @@ def summary(eps):
     steps = np.concatenate([np.linalg.norm(np.diff(np.array(e["grip"]), axis=0), axis=1) for e in rr])
     print(f"\n== random_reach: {len(rr)} episodes x 50 steps; mean |step| {1000*steps.mean():.2f} mm; "
           f"share of steps with robot contact {np.mean([c for e in rr for c in e['robot_contact']]):.3f}")
+    print("\n== puck_strike (FetchSlide, SlideController's strike): launch speed (m/s), travel (mm)")
+    for e in by["puck_strike"]:
+        o = np.array(e["object_pos"])
+        v = np.linalg.norm(np.diff(o[:, :2], axis=0), axis=1).max() / 0.04
+        print(f"  {e['name']:18s} launch {v:5.2f}  travel {1000 * np.linalg.norm(o[-1, :2] - o[0, :2]):6.1f}  "
+              f"z drop {1000 * (o[0, 2] - o[-1, 2]):5.1f} mm")
     rp = by["random_push"]
     moved = np.array([np.linalg.norm(np.array(e["object_pos"][-1]) - np.array(e["object_pos"][0])) for e in rp])
     print(f"\n== random_push: {len(rp)} episodes; object moved > 1 cm: {np.mean(moved > 0.01):.3f}, "
@@ -305,7 +341,9 @@ def main():
             f"initial grip xy + ({CUBE_DX}, 0) = [{g0[0] + CUBE_DX:.6f}, {g0[1]:.6f}], i.e. cube face "
             f"{1000 * (CUBE_DX - 0.025):.1f} mm ahead of the grip site); random_reach (seeds 0..19, "
             "actions round(default_rng(1).uniform(-1,1,(20,50,4)),4)); random_push (seeds 0..199, object/goal as sampled "
-            "by MuJoCo's reset, actions round(default_rng(0).uniform(-1,1,(200,50,4)),4))."
+            "by MuJoCo's reset, actions round(default_rng(0).uniform(-1,1,(200,50,4)),4)); puck_strike (FetchSlide seeds "
+            f"{PUCK_STRIKE_SEEDS.start}..{PUCK_STRIKE_SEEDS.stop - 1} at strike speeds {PUCK_STRIKE_SPEEDS}, puck/goal as sampled, "
+            "the actions of bench/mujoco_scripted.py's SlideController on MuJoCo)."
         ),
         "episodes": eps,
     }

@@ -356,6 +356,65 @@ fn random_actions_move_the_object_as_often_and_as_far_as_on_mujoco() {
     );
 }
 
+/// A struck puck: FetchSlide episodes in which the gripper strikes the puck
+/// towards the goal (the actions of `bench/mujoco_scripted.py`'s
+/// `SlideController` on MuJoCo, at strike speeds 1.0 and 0.7). MuJoCo's soft
+/// contact gives momentum back: the puck leaves faster than the gripper moves
+/// (1.04–1.09 m/s at full speed). With rapier's contact, whose bias the relax
+/// pass removes, ours left at 0.84–0.94 m/s and went about 0.8 as far; with
+/// MuJoCo's impedance model in the solver (`scene::soft_contact`) both are
+/// within a few per cent. Episodes whose puck leaves the table on either side
+/// count for the launch speed only.
+#[test]
+fn a_struck_puck_leaves_as_fast_and_slides_as_far_as_on_mujoco() {
+    let fx = fixture();
+    let mut e = envs();
+    // Fastest xy speed of the object over one step (m/s).
+    let launch = |o: &[[f64; 3]]| {
+        o.windows(2)
+            .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+            .fold(0.0, f64::max)
+            / 0.04
+    };
+    let on_table = |o: &[[f64; 3]]| o[o.len() - 1][2] > o[0][2] - 0.02;
+    let (mut v, mut v_mj, mut d, mut d_mj, mut n, mut n_travel) = (0.0, 0.0, 0.0, 0.0, 0, 0);
+    for ep in fx.episodes.iter().filter(|e| e.kind == "puck_strike") {
+        let ours = e.replay(ep);
+        let mj = ep.object_pos.as_ref().expect("puck_strike object");
+        let last = mj.len() - 1;
+        let (l, l_mj) = (launch(&ours.object), launch(mj));
+        let (t, t_mj) = (
+            dist(&ours.object[last], &ours.object[0]),
+            dist(&mj[last], &mj[0]),
+        );
+        println!(
+            "{:20} launch ours {l:.3} m/s, MuJoCo {l_mj:.3}; travel ours {:.0} mm, MuJoCo {:.0}",
+            ep.name,
+            t * 1e3,
+            t_mj * 1e3
+        );
+        assert!(l_mj > 0.5, "{}: MuJoCo's puck was not struck", ep.name);
+        v += l;
+        v_mj += l_mj;
+        n += 1;
+        if on_table(&ours.object) && on_table(mj) {
+            d += t;
+            d_mj += t_mj;
+            n_travel += 1;
+        }
+    }
+    assert!(
+        n >= 10 && n_travel >= 10,
+        "{n} episodes, {n_travel} on the table"
+    );
+    let (rv, rd) = (v / v_mj, d / d_mj);
+    println!(
+        "struck puck ({n} paired episodes): launch speed ratio {rv:.3}; travel ratio {rd:.3} ({n_travel} on the table)"
+    );
+    assert!((0.94..=1.06).contains(&rv), "launch speed ratio {rv}");
+    assert!((0.88..=1.12).contains(&rd), "travel ratio {rd}");
+}
+
 /// The null space: under random actions the arm's joints move about as fast
 /// as on MuJoCo (`tests/fixtures/random_joint_speeds_mujoco.json`, written
 /// by `python3 bench/joint_speed_reference.py`: 100 episodes of 50 uniform

@@ -11,10 +11,13 @@
 ///   binary before 2026-12-24's commit c923327).
 /// - 2: MuJoCo's pyramidal cone on the object's contacts
 ///   (`vendor/README.md`, rapier's fourth change).
+/// - 3: MuJoCo's soft contact (impedance, `solref`/`solimp`/margin) on the
+///   normal rows of the robot's contacts with the object
+///   (`scene::soft_contact`, rapier's fifth change).
 ///
 /// Binaries before 8ea5e7d record no revision: their runs are revision 1,
 /// or 2 for those of c923327 … 8ea5e7d.
-pub const PHYSICS_REVISION: u32 = 2;
+pub const PHYSICS_REVISION: u32 = 3;
 
 pub mod annotate;
 pub mod control;

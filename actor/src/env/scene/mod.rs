@@ -44,11 +44,13 @@
 //!   per-point Coulomb friction, with MuJoCo's pyramidal cone
 //!   (`|f₁| + |f₂| ≤ μN` along the tangents of MuJoCo's contact frame) for
 //!   contacts between rigid bodies (the object against the table) and
-//!   rapier's round cone for the robot's (`vendor/README.md`, fourth change);
-//!   MuJoCo's soft contacts, margins, torsional and
-//!   rolling friction are not reproduced, and rapier leaves penetrations below
-//!   its 5 mm slop (`normalized_allowed_linear_error`) uncorrected (a resting
-//!   contact then carries only the force needed to stop the approach). Geoms with `contype = conaffinity = 0`
+//!   rapier's round cone for the robot's (`vendor/README.md`, fourth change).
+//!   The normal rows of the robot's contacts with the object follow MuJoCo's
+//!   soft contact model (impedance from the pair's `solref`/`solimp`, active
+//!   within its margin; `soft_contact`, fifth change), so a struck object
+//!   rebounds off the gripper as on MuJoCo while a grasp stays stiff; every
+//!   other contact is rapier's (no margin, its soft-step bias removed by the
+//!   relax pass). Torsional and rolling friction are not reproduced. Geoms with `contype = conaffinity = 0`
 //!   are skipped; mesh and ellipsoid geoms are an error. **Robot
 //!   self-collision is off entirely**, including the static robot base/torso
 //!   against the arm: our box approximations of the Fetch meshes overlap at
@@ -71,6 +73,7 @@ mod contacts;
 mod convert;
 mod error;
 mod layout;
+mod soft_contact;
 mod world;
 
 pub use contacts::{ContactReport, RobotContact};
@@ -209,6 +212,11 @@ impl Scene {
             // cube kept pushing it through stale points (found by the
             // scripted Push controller).
             contact_recycling: false,
+            // MuJoCo's soft contact for the robot against the object (`soft_contact`).
+            multibody_contact_impedance: soft_contact::robot_object_impedance(
+                model,
+                &layout.colliders,
+            ),
             ..IntegrationParameters::default()
         };
         let g = &model.opt.gravity;
