@@ -267,7 +267,7 @@ def run(env, ctrl, seed, goal, obj):
     ag0 = ag.copy()
     for _ in range(STEPS):
         o, g, ag = env.step(ctrl(o, g))
-    return float(np.linalg.norm(ag - g) < 0.05), float(np.linalg.norm(ag - ag0))
+    return float(np.linalg.norm(ag - g) < 0.05), float(np.linalg.norm(ag - ag0)), o
 
 
 def strike_curve(piper):
@@ -308,20 +308,31 @@ def main():
             C = lambda vs=vs, ds=ds: SlideController((vs, ds))
         mj = MujocoEnv(task)
         starts = [mj.sample(s) for s in range(args.episodes)]
-        s_mj = np.array([run(mj, C(), s, *starts[s])[0] for s in range(args.episodes)])
+        r_mj = [run(mj, C(), s, *starts[s]) for s in range(args.episodes)]
+        s_mj = np.array([r[0] for r in r_mj])
         line = f"{task:22s} {args.episodes:8d} {s_mj.mean():8.3f}"
         if args.piper:
             pe = PiperEnv(args.piper, task)
             try:
-                s_p = np.array([run(pe, C(), s, *starts[s])[0] for s in range(args.episodes)])
+                r_p = [run(pe, C(), s, *starts[s]) for s in range(args.episodes)]
             finally:
                 pe.close()
+            s_p = np.array([r[0] for r in r_p])
             lost = [s for s in range(args.episodes) if s_mj[s] > 0 and s_p[s] == 0]
             line += (f" {s_p.mean():8.3f} {np.mean((s_mj > 0) & (s_p > 0)):6.3f} "
                      f"{np.mean((s_mj > 0) & (s_p == 0)):8.3f} {np.mean((s_mj == 0) & (s_p > 0)):10.3f}")
         print(line, flush=True)
         if args.piper and lost:
             print(f"  solved on MuJoCo, not in piper (seeds): {lost}")
+        if key == "pnp":
+            # How far the fingers close on the held cube (half-width 0.025 m): obs[9], last step.
+            both = [s for s in range(args.episodes) if s_mj[s] > 0 and (not args.piper or s_p[s] > 0)]
+            w = lambda rs: np.array([rs[s][2][9] for s in both])
+            q = lambda x: "median {:.4f}, 10-90 % {:.4f}-{:.4f}".format(*np.percentile(x, [50, 10, 90]))
+            msg = f"  finger opening at the last step, {len(both)} episodes solved by both (m): MuJoCo {q(w(r_mj))}"
+            if args.piper:
+                msg += f"; piper {q(w(r_p))}"
+            print(msg)
         fails = [s for s in range(args.episodes) if s_mj[s] == 0]
         if fails:
             print(f"  MuJoCo failures (seeds): {fails}")
