@@ -212,6 +212,12 @@ pub struct Geom {
     pub margin: f64,
     /// Contact gap.
     pub gap: f64,
+    /// Contact priority: in a pair, the higher one's `solref`/`solimp`
+    /// (and friction) are used.
+    pub priority: i64,
+    /// Weight of this geom's `solref`/`solimp` when mixed with a geom of the
+    /// same priority.
+    pub solmix: f64,
     /// Where it was defined.
     pub loc: Location,
 }

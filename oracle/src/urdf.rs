@@ -783,6 +783,8 @@ impl<'a, 'i> Builder<'_, 'a, 'i> {
             solimp: SOLIMP,
             margin: 0.0,
             gap: 0.0,
+            priority: 0,
+            solmix: 1.0,
             loc: src.loc(c),
         });
         Ok(

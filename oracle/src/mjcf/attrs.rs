@@ -59,6 +59,13 @@ pub(crate) fn integer(el: &Element, name: &str, text: &str) -> Result<u32> {
     })
 }
 
+/// An integer, of either sign.
+pub(crate) fn signed(el: &Element, name: &str, text: &str) -> Result<i64> {
+    text.trim()
+        .parse::<i64>()
+        .map_err(|_| el.error(format!("attribute '{name}': '{text}' is not an integer")))
+}
+
 /// `true`/`false`.
 pub(crate) fn boolean(el: &Element, name: &str, text: &str) -> Result<bool> {
     match text.trim() {

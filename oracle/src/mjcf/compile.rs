@@ -2,7 +2,7 @@
 //! the body tree (frames flattened, defaults applied, inertia from geoms),
 //! actuators, equalities and contact excludes.
 
-use super::attrs::{self, Angles, boolean, fixed, integer, keyword, prefix, scalar, unit};
+use super::attrs::{self, Angles, boolean, fixed, integer, keyword, prefix, scalar, signed, unit};
 use super::defaults::{Defaults, View};
 use super::geom_inertia::{self, Part};
 use super::schema;
@@ -718,6 +718,12 @@ impl Builder<'_> {
                 .get("margin")
                 .map_or(Ok(0.0), |t| scalar(el, "margin", t))?,
             gap: v.get("gap").map_or(Ok(0.0), |t| scalar(el, "gap", t))?,
+            priority: v
+                .get("priority")
+                .map_or(Ok(0), |t| signed(el, "priority", t))?,
+            solmix: v
+                .get("solmix")
+                .map_or(Ok(1.0), |t| scalar(el, "solmix", t))?,
             loc: el.loc.clone(),
         };
         self.m.geoms.push(geom);
