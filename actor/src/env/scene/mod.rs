@@ -203,6 +203,21 @@ impl Scene {
             mut world,
             mut layout,
         } = build::build(model, opts)?;
+        // MuJoCo takes the friction of a pair's higher-priority geom; rapier
+        // combines both colliders' by `friction_combine` alone.
+        let mut priorities = layout
+            .colliders
+            .iter()
+            .map(|c| model.geoms[c.geom].priority);
+        if let Some(p0) = priorities.next()
+            && priorities.any(|p| p != p0)
+        {
+            tracing::warn!(
+                "the model's geoms have different contact priorities: friction is combined by \
+                 {:?} regardless (solref/solimp of robot-object pairs do follow priority)",
+                opts.friction_combine
+            );
+        }
         let params = IntegrationParameters {
             dt,
             num_solver_iterations: opts.substeps,
