@@ -16,6 +16,8 @@ Protocol
   the goal and hold. Slide: line up behind the puck as Push does, push it toward the goal at a
   speed read off the puck travel per strike speed measured on MuJoCo first (`calibrate`, seeds
   1000-1019), then hold still while it slides.
+- PickAndPlace also prints how far the fingers have closed on the held cube (obs[9] at the last
+  step, median and 10-90 % over the episodes both simulators solve).
 
 Usage (repo root; pip install mujoco==3.11.0 gymnasium-robotics==1.4.2 numpy):
   python3 bench/mujoco_scripted.py [--episodes 100] [--tasks push,pnp,slide] [--piper target/release/piper]
