@@ -4,9 +4,10 @@
 //! acceleration `a_ref = −b v − k d r` of its `solref` / `solimp` (r the
 //! distance less the margin, d the impedance) and only a fraction d of it is
 //! enforced. Struck, the object rebounds off that spring-damper faster than
-//! the gripper moves: a FetchSlide puck hit at full speed leaves at about
-//! 1.06 m/s behind a gripper at 0.99 m/s, where rapier's contact (its bias
-//! removed by the relax pass) launches it at the gripper's speed. Held, the
+//! the gripper moves: a FetchSlide puck hit at full speed leaves at
+//! 1.04–1.09 m/s, against the gripper's peak of 0.94 m/s in a traced strike,
+//! where rapier's contact (a speculative stop before the touch, its spring's
+//! bias removed by the relax pass) launched it at the gripper's speed. Held, the
 //! contact is stiff, its steady penetration `(1 − d)/d` times the spring's.
 //! The vendored rapier solves the normal rows of the robot's contacts with a
 //! dynamic body that way (`ContactImpedance`, `vendor/README.md`, fifth
