@@ -22,6 +22,7 @@ Protocol
 Usage (repo root; pip install mujoco==3.11.0 gymnasium-robotics==1.4.2 numpy):
   python3 bench/mujoco_scripted.py [--episodes 100] [--tasks push,pnp,slide] [--piper target/release/piper]
   python3 bench/mujoco_scripted.py --strike-curve --piper target/release/piper   # Slide: travel per speed
+  python3 bench/mujoco_scripted.py --launch 0.5 --piper target/release/piper     # Slide: launch per episode
 """
 import argparse, json, os, subprocess, sys
 
@@ -288,10 +289,39 @@ def strike_curve(piper):
         pe.close()
 
 
+def launch_speeds(piper, v):
+    """FetchSlide: the puck's launch speed (fastest xy speed over one step, m/s) after a strike
+    at speed `v`, per calibration episode, MuJoCo beside piper."""
+    mj, pe = MujocoEnv("FetchSlide-v4"), PiperEnv(piper, "FetchSlide-v4")
+
+    def launch(env, st):
+        o, g, ag = env.reset(*st)
+        ctrl = SlideController(speed=v)
+        ctrl.reset()
+        prev, best = ag[:2].copy(), 0.0
+        for _ in range(STEPS):
+            o, g, ag = env.step(ctrl(o, g))
+            best = max(best, np.linalg.norm(ag[:2] - prev) / 0.04)
+            prev = ag[:2].copy()
+        return best
+
+    print(f"strike speed {v}: puck launch speed (m/s) per episode")
+    print(f"{'seed':>5s} {'MuJoCo':>7s} {'piper':>7s} {'ratio':>6s}")
+    try:
+        for s in STRIKE_SEEDS:
+            st = (s, *mj.sample(s))
+            a, b = launch(mj, st), launch(pe, st)
+            print(f"{s:5d} {a:7.3f} {b:7.3f} {b / a:6.2f}", flush=True)
+    finally:
+        pe.close()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--strike-curve", action="store_true",
                     help="FetchSlide only: puck travel per strike speed, MuJoCo beside --piper")
+    ap.add_argument("--launch", type=float, default=None, metavar="V",
+                    help="FetchSlide only: the puck's launch speed per episode after a strike at V, beside --piper")
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--tasks", default="push,pnp")
     ap.add_argument("--piper", default=None, help="path of the piper binary (optional)")
@@ -300,6 +330,10 @@ def main():
         if not args.piper:
             ap.error("--strike-curve needs --piper")
         return strike_curve(args.piper)
+    if args.launch is not None:
+        if not args.piper:
+            ap.error("--launch needs --piper")
+        return launch_speeds(args.piper, args.launch)
     print(f"{'task':22s} {'episodes':>8s} {'MuJoCo':>8s}" + (f" {'piper':>8s} {'both':>6s} {'only MJ':>8s} {'only piper':>10s}" if args.piper else ""))
     for key in args.tasks.split(","):
         task, C = TASKS[key]
