@@ -265,12 +265,15 @@ class PiperEnv:
 
 
 def run(env, ctrl, seed, goal, obj):
+    """One episode: (success, object travel, last observation, achieved goals after reset and
+    after each step)."""
     o, g, ag = env.reset(seed, goal, obj)
     ctrl.reset()
-    ag0 = ag.copy()
+    ags = [ag.copy()]
     for _ in range(STEPS):
         o, g, ag = env.step(ctrl(o, g))
-    return float(np.linalg.norm(ag - g) < 0.05), float(np.linalg.norm(ag - ag0)), o
+        ags.append(ag.copy())
+    return float(np.linalg.norm(ag - g) < 0.05), float(np.linalg.norm(ag - ags[0])), o, ags
 
 
 def strike_curve(piper):
@@ -295,15 +298,8 @@ def launch_speeds(piper, v):
     mj, pe = MujocoEnv("FetchSlide-v4"), PiperEnv(piper, "FetchSlide-v4")
 
     def launch(env, st):
-        o, g, ag = env.reset(*st)
-        ctrl = SlideController(speed=v)
-        ctrl.reset()
-        prev, best = ag[:2].copy(), 0.0
-        for _ in range(STEPS):
-            o, g, ag = env.step(ctrl(o, g))
-            best = max(best, np.linalg.norm(ag[:2] - prev) / 0.04)
-            prev = ag[:2].copy()
-        return best
+        ags = np.array(run(env, SlideController(speed=v), *st)[3])
+        return np.linalg.norm(np.diff(ags[:, :2], axis=0), axis=1).max() / 0.04
 
     print(f"strike speed {v}: puck launch speed (m/s) per episode")
     print(f"{'seed':>5s} {'MuJoCo':>7s} {'piper':>7s} {'ratio':>6s}")
