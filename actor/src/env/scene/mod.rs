@@ -227,6 +227,9 @@ impl Scene {
             // cube kept pushing it through stale points (found by the
             // scripted Push controller).
             contact_recycling: false,
+            // MuJoCo has no continuous collision detection; rapier's sweeps
+            // every fast dynamic body against the fixed colliders by default.
+            max_ccd_substeps: 0,
             // MuJoCo's soft contact for the robot against the object (`soft_contact`).
             multibody_contact_impedance: soft_contact::robot_object_impedance(
                 model,
