@@ -60,8 +60,13 @@ pub struct Row<'a> {
     pub t: &'a Transition,
     /// The desired goal.
     pub goal: &'a [f32; GOAL],
-    /// The reward.
+    /// The reward (with n-step returns, the discounted sum of k rewards).
     pub reward: f32,
+    /// The transition whose next state the target bootstraps from (`t`
+    /// itself for a one-step row; step `t + k − 1` for a k-step one).
+    pub next: &'a Transition,
+    /// `γ^(k−1)`: the bootstrap's discount beyond the TD target's own `γ`.
+    pub bootstrap: f32,
 }
 
 impl<'a> Row<'a> {
@@ -71,6 +76,8 @@ impl<'a> Row<'a> {
             t,
             goal: &t.desired_goal,
             reward: t.reward,
+            next: t,
+            bootstrap: 1.0,
         }
     }
 }
@@ -86,7 +93,8 @@ pub struct TensorBatch {
     pub action: Tensor<2>,
     /// Rewards (relabelled), `[B, 1]`.
     pub reward: Tensor<2>,
-    /// `1 − terminated`, `[B, 1]`.
+    /// The weight of `γ V(s′)` in the TD target, `[B, 1]`: `1 − terminated`
+    /// for a one-step row, `(1 − terminated) γ^(k−1)` for a k-step one.
     pub not_done: Tensor<2>,
     /// Batch size.
     pub len: usize,
@@ -110,18 +118,25 @@ pub fn tensor_batch<'a>(
     let mut act = Vec::with_capacity(b * action_dim);
     let mut rew = Vec::with_capacity(b);
     let mut nd = Vec::with_capacity(b);
-    for Row { t, goal, reward } in rows {
+    for Row {
+        t,
+        goal,
+        reward,
+        next,
+        bootstrap,
+    } in rows
+    {
         norm.push(&t.obs[..obs_dim], &t.achieved_goal, goal, &mut raw, &mut x);
         norm.push(
-            &t.next_obs[..obs_dim],
-            &t.next_achieved_goal,
+            &next.next_obs[..obs_dim],
+            &next.next_achieved_goal,
             goal,
             &mut raw,
             &mut nx,
         );
         act.extend_from_slice(&t.action[..action_dim]);
         rew.push(reward);
-        nd.push(1.0 - f32::from(t.terminated));
+        nd.push((1.0 - f32::from(next.terminated)) * bootstrap);
     }
     let t2 = |v: Vec<f32>, d: usize| Tensor::<2>::from_data(TensorData::new(v, [b, d]), device);
     TensorBatch {
@@ -155,6 +170,8 @@ mod tests {
             t: &t,
             goal: &relabelled,
             reward: -1.0,
+            next: &t,
+            bootstrap: 1.0,
         };
         let mut norm = InputNorm::identity(8, true);
         norm.mean[7] = 1.0;

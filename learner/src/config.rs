@@ -163,6 +163,13 @@ pub struct OffPolicyConfig {
     pub energy_share: f32,
     /// Clip of each step's energy gain in that score (J/kg; the paper's 0.5).
     pub energy_clip: f32,
+    /// Steps of reward summed in each TD target before bootstrapping:
+    /// `Σ_{j<k} γ^j r_{t+j} + γ^k V(s_{t+k})`, with `k = n_step` cut at the
+    /// episode's end, and every reward recomputed for the row's (relabelled)
+    /// goal: n-step HER (Yang et al. 2021 measure it on the Fetch tasks).
+    /// Uncorrected, so off-policy returns bias it toward the behaviour
+    /// policy; 1 = the one-step target (SB3).
+    pub n_step: usize,
 }
 
 impl Default for OffPolicyConfig {
@@ -181,6 +188,7 @@ impl Default for OffPolicyConfig {
             clip_target: false,
             energy_share: 0.0,
             energy_clip: 0.5,
+            n_step: 1,
         }
     }
 }
@@ -304,6 +312,9 @@ impl TrainConfig {
         }
         if !(0.0..=1.0).contains(&self.off_policy.energy_share) {
             return bad("off_policy.energy_share", "must be in [0, 1]");
+        }
+        if self.off_policy.n_step == 0 {
+            return bad("off_policy.n_step", "must be at least 1");
         }
         if !(self.off_policy.energy_clip > 0.0 && self.off_policy.energy_clip.is_finite()) {
             return bad("off_policy.energy_clip", "must be positive");

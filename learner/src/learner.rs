@@ -166,6 +166,8 @@ impl Learner {
                     her_k,
                     energy_share: f64::from(cfg.off_policy.energy_share),
                     energy_clip: f64::from(cfg.off_policy.energy_clip),
+                    n_step: cfg.off_policy.n_step,
+                    gamma: f64::from(cfg.net.gamma),
                 },
                 reward,
             ),

@@ -13,6 +13,12 @@
 //! Optionally a share of each minibatch comes from episodes drawn in
 //! proportion to the energy they put into the object ([`energy`]); the rest
 //! is uniform.
+//!
+//! With `n_step = n > 1` a row's reward is the discounted sum of the next
+//! `k = min(n, T − t)` rewards (fewer if a step terminates), each recomputed
+//! for the row's goal, and the row bootstraps from the state after step
+//! `t + k − 1` with weight `γ^(k−1)` (the TD target multiplies by the
+//! remaining `γ`): n-step HER.
 
 pub mod energy;
 
@@ -43,6 +49,10 @@ pub struct ReplayConfig {
     pub energy_share: f64,
     /// Clip of each step's energy gain (J/kg).
     pub energy_clip: f64,
+    /// Rewards summed per row before bootstrapping (1 = one-step targets).
+    pub n_step: usize,
+    /// The discount of those sums (unused when `n_step` is 1).
+    pub gamma: f64,
 }
 
 impl ReplayConfig {
@@ -54,6 +64,8 @@ impl ReplayConfig {
             her_k,
             energy_share: 0.0,
             energy_clip: 0.5,
+            n_step: 1,
+            gamma: 0.0,
         }
     }
 }
@@ -67,8 +79,13 @@ pub struct Batch {
     pub slots: Vec<usize>,
     /// The desired goal each is trained with (relabelled or its own).
     pub goals: Vec<[f32; GOAL]>,
-    /// The reward for that goal.
+    /// The reward for that goal (with n-step returns, the discounted sum).
     pub rewards: Vec<f32>,
+    /// The slot whose next state each row bootstraps from (its own slot
+    /// with one-step targets).
+    pub bootstrap_slots: Vec<usize>,
+    /// `γ^(k−1)` of a k-step row (1 with one-step targets).
+    pub bootstrap: Vec<f32>,
     /// Which of them were relabelled.
     pub relabelled: Vec<bool>,
     /// Scratch reused across samples: the slot whose achieved goal
@@ -288,6 +305,8 @@ impl Replay {
         out.achieved.clear();
         out.desired.clear();
         out.rewards.clear();
+        out.bootstrap_slots.clear();
+        out.bootstrap.clear();
         if self.stored == 0 {
             return;
         }
@@ -342,6 +361,50 @@ impl Replay {
         }
         out.rewards.resize(n, 0.0);
         (self.reward)(&out.achieved, &out.desired, &mut out.rewards);
+        out.bootstrap_slots.extend_from_slice(&out.slots);
+        out.bootstrap.resize(n, 1.0);
+        if self.config.n_step > 1 {
+            self.n_step_returns(out);
+        }
+    }
+
+    /// Turns the one-step rows of `out` into n-step rows: the rewards of
+    /// steps `t + 1 … t + k − 1` for each row's goal (one batched call),
+    /// summed with `γ^j` onto its first reward; the bootstrap slot and weight.
+    fn n_step_returns(&self, out: &mut Batch) {
+        let m = self.config.max_len;
+        let n = self.config.n_step;
+        let rows = out.slots.len();
+        // The later steps of every row, after its first (already rewarded).
+        out.achieved.clear();
+        out.desired.clear();
+        for (i, &slot) in out.slots.iter().enumerate() {
+            let (e, t) = (slot / m, slot % m);
+            let mut k = 1;
+            while k < n && t + k < self.lengths[e] && self.slots[slot + k - 1].terminated == 0 {
+                let goal = out.goals[i].map(f64::from);
+                out.achieved
+                    .push(self.slots[slot + k].next_achieved_goal.map(f64::from));
+                out.desired.push(goal);
+                k += 1;
+            }
+            out.bootstrap_slots[i] = slot + k - 1;
+        }
+        let mut later = vec![0.0f32; out.achieved.len()];
+        (self.reward)(&out.achieved, &out.desired, &mut later);
+        let mut next = 0;
+        for i in 0..rows {
+            let k = out.bootstrap_slots[i] - out.slots[i] + 1;
+            let mut ret = f64::from(out.rewards[i]);
+            let mut discount = 1.0;
+            for r in &later[next..next + k - 1] {
+                discount *= self.config.gamma;
+                ret += discount * f64::from(*r);
+            }
+            next += k - 1;
+            out.rewards[i] = ret as f32;
+            out.bootstrap[i] = discount as f32;
+        }
     }
 
     /// The rows of a batch [`Replay::sample`] drew from this buffer.
@@ -354,10 +417,13 @@ impl Replay {
             .iter()
             .zip(&batch.goals)
             .zip(&batch.rewards)
-            .map(|((&slot, goal), &reward)| Row {
+            .zip(batch.bootstrap_slots.iter().zip(&batch.bootstrap))
+            .map(|(((&slot, goal), &reward), (&last, &bootstrap))| Row {
                 t: &self.slots[slot],
                 goal,
                 reward,
+                next: &self.slots[last],
+                bootstrap,
             })
     }
 }
@@ -428,6 +494,77 @@ mod tests {
                 tr
             })
             .collect()
+    }
+
+    /// A 3-step row sums the rewards of steps t, t+1, t+2 for its own
+    /// (possibly relabelled) goal with γ^j, and bootstraps after step t+2
+    /// with γ²; near the episode's end it stops at the last step. Checked
+    /// against the per-step reward of each row, recomputed here.
+    #[test]
+    fn n_step_rows_sum_the_rewards_for_their_goal_and_stop_at_the_episode_end() {
+        let gamma = 0.9;
+        let cfg = ReplayConfig {
+            n_step: 3,
+            gamma,
+            ..ReplayConfig::uniform(1000, 50, 4)
+        };
+        let mut r = Replay::new(cfg, Box::new(sparse));
+        for ep in 0..4 {
+            for t in episode(1, ep, 50) {
+                r.push(t);
+            }
+        }
+        let mut b = Batch::default();
+        r.sample(2000, &mut rand_pcg::Pcg64::seed_from_u64(5), &mut b);
+        let (mut short, mut reached) = (0, 0);
+        for row in r.rows(&b) {
+            let t = row.t.step as usize;
+            let k = 3.min(50 - t);
+            assert_eq!(row.next.episode, row.t.episode);
+            assert_eq!(
+                row.next.step as usize,
+                t + k - 1,
+                "bootstraps after step t + k − 1"
+            );
+            let mut want = 0.0;
+            for j in 0..k {
+                let mut rj = [0.0f32];
+                // The achieved goal after step t + j (see `episode`).
+                let ag = [row.t.episode as f64, (t + j) as f64, 1.0];
+                sparse(&[ag], &[row.goal.map(f64::from)], &mut rj);
+                want += gamma.powi(j as i32) * f64::from(rj[0]);
+                reached += usize::from(rj[0] == 0.0);
+            }
+            assert!(
+                (f64::from(row.reward) - want).abs() < 1e-6,
+                "{} vs {want}",
+                row.reward
+            );
+            let w = gamma.powi(k as i32 - 1) as f32;
+            assert!((row.bootstrap - w).abs() < 1e-7, "{} vs {w}", row.bootstrap);
+            short += usize::from(k < 3);
+        }
+        assert!(short > 0, "some rows start within 2 steps of the end");
+        assert!(
+            reached > 0,
+            "some relabelled goals are reached within the window"
+        );
+    }
+
+    /// One-step rows (the default) bootstrap from their own transition with
+    /// weight 1, so the batch is what it was before n-step returns existed.
+    #[test]
+    fn one_step_rows_bootstrap_from_their_own_transition() {
+        let mut r = Replay::new(ReplayConfig::uniform(1000, 50, 4), Box::new(sparse));
+        for t in episode(1, 0, 50) {
+            r.push(t);
+        }
+        let mut b = Batch::default();
+        r.sample(200, &mut rand_pcg::Pcg64::seed_from_u64(6), &mut b);
+        for row in r.rows(&b) {
+            assert!(std::ptr::eq(row.next, row.t));
+            assert_eq!(row.bootstrap, 1.0);
+        }
     }
 
     #[test]
