@@ -17,7 +17,9 @@ Protocol
   speed read off the puck travel per strike speed measured on MuJoCo first (`calibrate`, seeds
   1000-1019), then hold still while it slides.
 - PickAndPlace also prints how far the fingers have closed on the held cube (obs[9] at the last
-  step, median and 10-90 % over the episodes both simulators solve).
+  step, median and 10-90 % over the episodes both simulators solve). Slide also prints where the
+  puck stops against the goal (along the start-goal line and across it) and, with --piper, its
+  travel per episode against MuJoCo's.
 
 Usage (repo root; pip install mujoco==3.11.0 gymnasium-robotics==1.4.2 numpy):
   python3 bench/mujoco_scripted.py [--episodes 100] [--tasks push,pnp,slide] [--piper target/release/piper]
@@ -365,6 +367,29 @@ def main():
             if args.piper:
                 msg += f"; piper {q(w(r_p))}"
             print(msg)
+        if key == "slide":
+            # Where the puck stops against the goal, along the start-goal line (+ = beyond it)
+            # and across it, and (with piper) its travel against MuJoCo's in the same episode.
+            def errors(rs):
+                along, across = [], []
+                for r, (g, _) in zip(rs, starts):
+                    a0, a1, g = np.asarray(r[3][0])[:2], np.asarray(r[3][-1])[:2], np.asarray(g)[:2]
+                    u = (g - a0) / np.linalg.norm(g - a0)
+                    e = a1 - g
+                    along.append(e @ u)
+                    across.append(abs(e[0] * u[1] - e[1] * u[0]))
+                return np.array(along), np.array(across)
+            q3 = lambda x: "median {:+.3f}, 10-90 % {:+.3f}..{:+.3f}".format(*np.percentile(x, [50, 10, 90]))
+            for name, rs in [("MuJoCo", r_mj)] + ([("piper", r_p)] if args.piper else []):
+                along, across = errors(rs)
+                print(f"  {name}: stop beyond the goal along its line (m) {q3(along)}; "
+                      f"across it, median {np.median(across):.3f}, 90 % {np.percentile(across, 90):.3f}")
+            if args.piper:
+                t_mj, t_p = np.array([r[1] for r in r_mj]), np.array([r[1] for r in r_p])
+                ratio = t_p / np.maximum(t_mj, 1e-9)
+                print("  puck travel, piper / MuJoCo per episode: 10/25/50/75/90 %: "
+                      + ", ".join(f"{x:.3f}" for x in np.percentile(ratio, [10, 25, 50, 75, 90]))
+                      + f"; means {t_p.mean():.3f} / {t_mj.mean():.3f} m")
         fails = [s for s in range(args.episodes) if s_mj[s] == 0]
         if fails:
             print(f"  MuJoCo failures (seeds): {fails}")
