@@ -74,3 +74,9 @@ target/release/piper plot \
   --series "rev 1, seed 42=docs/results/energy/FetchPush-v4-crossq-goalerr-42.metrics.csv" \
   --series "rev 1, seed 43=docs/results/energy/FetchPush-v4-crossq-goalerr-43.metrics.csv" \
   --out docs/results/energy/push-crossq-physics
+target/release/piper plot \
+  --title "FetchPickAndPlace-v4, CrossQ+HER (reduced), no demonstrations, seed 42" \
+  --subtitle "100 eval episodes / 20k steps; rev 1: 8df1b82 (2026-12-24); rev 3 (MuJoCo's soft robot-object contact): 61cee5d (2026-12-24/25)" \
+  --series "rev 1=docs/results/energy/FetchPickAndPlace-v4-crossq-goalerr-42.metrics.csv" \
+  --series "rev 3=docs/results/energy/FetchPickAndPlace-v4-crossq-soft-42.metrics.csv" \
+  --out docs/results/energy/pick-crossq-physics
