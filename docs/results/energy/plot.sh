@@ -53,6 +53,7 @@ target/release/piper plot \
   --series "rev 2, seed 42, random_eps 0.1 (stopped at 222k)=docs/results/energy/FetchSlide-v4-crossq-pyr-eps01-42.partial.metrics.csv" \
   --series "rev 2, seed 43 (stopped at 329k)=docs/results/energy/FetchSlide-v4-crossq-pyramid-43.partial.metrics.csv" \
   --series "rev 3, seed 42 (stopped at 160k)=docs/results/energy/FetchSlide-v4-crossq-soft-42.partial.metrics.csv" \
+  --series "rev 3, seed 42, n_step 3 (b387935, 2026-12-25)=docs/results/energy/FetchSlide-v4-crossq-nstep3-42.metrics.csv" \
   --out docs/results/energy/slide-pyramid
 target/release/piper plot \
   --title "FetchPush-v4, CrossQ+HER, no demonstrations, seed 42: the paper's physics" \
