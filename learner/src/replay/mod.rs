@@ -89,10 +89,12 @@ pub struct Batch {
     /// Which of them were relabelled.
     pub relabelled: Vec<bool>,
     /// Scratch reused across samples: the slot whose achieved goal
-    /// relabels each row (if it is relabelled) and the reward inputs.
+    /// relabels each row (if it is relabelled), the reward inputs, and the
+    /// rewards of the later steps of n-step rows.
     achieved_from: Vec<Option<usize>>,
     achieved: Vec<[f64; GOAL]>,
     desired: Vec<[f64; GOAL]>,
+    later: Vec<f32>,
 }
 
 /// Asks for the cache lines an update reads first from a stored record
@@ -380,9 +382,9 @@ impl Replay {
         out.desired.clear();
         for (i, &slot) in out.slots.iter().enumerate() {
             let (e, t) = (slot / m, slot % m);
+            let goal = out.goals[i].map(f64::from);
             let mut k = 1;
             while k < n && t + k < self.lengths[e] && self.slots[slot + k - 1].terminated == 0 {
-                let goal = out.goals[i].map(f64::from);
                 out.achieved
                     .push(self.slots[slot + k].next_achieved_goal.map(f64::from));
                 out.desired.push(goal);
@@ -390,14 +392,15 @@ impl Replay {
             }
             out.bootstrap_slots[i] = slot + k - 1;
         }
-        let mut later = vec![0.0f32; out.achieved.len()];
-        (self.reward)(&out.achieved, &out.desired, &mut later);
+        out.later.clear();
+        out.later.resize(out.achieved.len(), 0.0);
+        (self.reward)(&out.achieved, &out.desired, &mut out.later);
         let mut next = 0;
         for i in 0..rows {
             let k = out.bootstrap_slots[i] - out.slots[i] + 1;
             let mut ret = f64::from(out.rewards[i]);
             let mut discount = 1.0;
-            for r in &later[next..next + k - 1] {
+            for r in &out.later[next..next + k - 1] {
                 discount *= self.config.gamma;
                 ret += discount * f64::from(*r);
             }
