@@ -14,7 +14,8 @@
 # and back, the run ends with 0 rejected, no gap or repeat in any relayed
 # (actor, env) episode sequence (the relay's sequence_breaks is 0);
 # an intruder with wrong or no credentials is refused and nothing of it
-# reaches the learner. Prints the link's throughput and weights latency.
+# reaches the learner; a run that ends while the link is down still stops
+# the far host's actor and relay once the link is back. Prints the link's throughput and weights latency.
 # Needs root (CAP_SYS_ADMIN, CAP_NET_ADMIN); where namespaces cannot be
 # created it says so and fails. Everything it creates is removed on exit.
 set -euo pipefail
@@ -108,7 +109,10 @@ finish_run() {
     done
 }
 
-start_run fault 10000
+# Long enough (about 50 s at CI's 600 steps/s) that the run is still going
+# when the link comes back: checked below, as a flap after the run's end
+# tests something else (a host that missed the learner's Shutdown).
+start_run fault 30000
 CFG=$W/fault/config.toml
 RUN_FAULT=$RUN-fault
 
@@ -153,6 +157,8 @@ until [ "$(grep -c 'actor host joined' "$W/fault-relayL.log")" -gt "$before" ]; 
     sleep 0.5
 done
 echo "ok: host 1 back"
+[ -f "$W/fault/summary.json" ] &&
+    fail "the run ended before the link came back: give the fault run more steps"
 
 echo "== the run finishes"
 finish_run fault
@@ -182,6 +188,26 @@ check(bool(tot) and "sequence_breaks=0" in tot[-1] and "rejected=0" in tot[-1],
 check(bool(stop) and "in_flight=0" in stop[-1], "nothing left unacknowledged on the actor host")
 sys.exit(0 if ok else 1)
 PY
+echo "== the run ends while the link is down"
+# Host 1 misses the learner's Shutdown; when its link returns (within the
+# relays' 10 s farewell) it is told, its actor and relay stop, and what it
+# sent after the end is acknowledged, not waited on.
+start_run late 4000
+wait_for 120 "$W/late-relayL.log" 'host=1 delivered=[1-9]'
+ip -n "$A" link set "vA$ID" down
+end=$((SECONDS + 120))
+until [ -f "$W/late/summary.json" ]; do
+    [ $SECONDS -lt $end ] || fail "late: no summary.json within 120 s"
+    sleep 0.2
+done
+ip -n "$A" link set "vA$ID" up
+finish_run late
+grep -q 'actor stopped: shutdown by the learner' "$W/late-actor1.log" ||
+    fail "late: host 1's actor did not stop on the learner's Shutdown"
+grep -q 'relay stopped: shutdown by the learner' "$W/late-relayA.log" ||
+    fail "late: host 1's relay did not stop on the learner's Shutdown"
+echo "ok: host 1 told after the link came back; every process exited"
+
 echo "== throughput: the same two hosts, synthetic actors (copies of one real step) and a learner that keeps up"
 # One update per 1000 transitions: the learner is a sink; each host's actor
 # publishes as fast as its transport takes records.

@@ -44,6 +44,9 @@ const TICK: Duration = Duration::from_millis(5);
 const FAREWELL: Duration = Duration::from_secs(10);
 /// Between two hellos of a remote actor's publisher the learner has not connected yet.
 const HELLO_EVERY: Duration = Duration::from_millis(20);
+/// During the farewell, how often the learner's `Shutdown` goes out again:
+/// a host whose link was down when it was first sent still gets it.
+const SHUTDOWN_AGAIN: Duration = Duration::from_secs(1);
 
 fn z(what: &'static str) -> impl Fn(zenoh::Error) -> anyhow::Error {
     move |e| anyhow!("relay (learner host): {what}: {e}")
@@ -106,8 +109,9 @@ impl Uplink {
 
     /// Publishes `t` for the learner, sending again while the learner is
     /// alive (its queue full: it is busy) or not yet connected to this
-    /// remote actor's publisher (say hello again).
-    fn deliver(&mut self, host: u32, t: &Transition) -> Result<()> {
+    /// remote actor's publisher (say hello again). Returns false when the
+    /// learner has shut down and nobody took `t`.
+    fn deliver(&mut self, host: u32, t: &Transition) -> Result<bool> {
         if !self.ports.contains_key(&t.actor) {
             let publisher = TransitionPublisher::new(&self.node)?;
             publisher.hello()?;
@@ -125,7 +129,10 @@ impl Uplink {
             }
             let before = port.publisher.counts().gave_up;
             if port.publisher.send(t)? > 0 {
-                return Ok(());
+                return Ok(true);
+            }
+            if self.shared.shutdown_ns.load(Ordering::Relaxed) > 0 {
+                return Ok(false);
             }
             if port.publisher.counts().gave_up == before {
                 // Reached nobody: the learner has not connected this publisher yet.
@@ -145,9 +152,12 @@ impl Uplink {
         for t in &records[skip..] {
             match t.validate(self.obs_dim, self.action_dim) {
                 Ok(()) => {
-                    self.deliver(host, t)?;
-                    self.check_sequence(host, t);
-                    self.inbox(host).counts.delivered += 1;
+                    if self.deliver(host, t)? {
+                        self.check_sequence(host, t);
+                        self.inbox(host).counts.delivered += 1;
+                    } else {
+                        self.inbox(host).counts.after_shutdown += 1;
+                    }
                 }
                 Err(e) => {
                     self.inbox(host).counts.rejected += 1;
@@ -239,6 +249,7 @@ impl Uplink {
                 rejected = c.rejected,
                 streams = c.epochs,
                 sequence_breaks = c.sequence_breaks,
+                after_shutdown = c.after_shutdown,
                 "{what}"
             );
         }
@@ -285,6 +296,8 @@ fn downlink(
     let (mut next_weights, mut unsent) = (Instant::now(), false);
     let mut next_hello = Instant::now();
     let mut lost: BTreeMap<u32, u64> = BTreeMap::new();
+    // The learner's `Shutdown`, once seen, and when it next goes out again.
+    let mut shutdown: Option<(piper_protocol::control::Control, Instant)> = None;
     while !shared.stop.load(Ordering::Relaxed) {
         if latest.is_none() && Instant::now() >= next_hello {
             // A hello makes the learner connect its weights publisher to our
@@ -324,8 +337,15 @@ fn downlink(
                     Ordering::Relaxed,
                     Ordering::Relaxed,
                 );
+                shutdown.get_or_insert((c, Instant::now() + SHUTDOWN_AGAIN));
             }
             put(&Down::Control(c))?;
+        }
+        if let Some((c, next)) = &mut shutdown
+            && Instant::now() >= *next
+        {
+            *next = Instant::now() + SHUTDOWN_AGAIN;
+            put(&Down::Control(*c))?;
         }
         while let Some(s) = liveliness.try_recv().map_err(z("receive"))? {
             let Some(host) = Keys::host_of(s.key_expr().as_str()) else {
@@ -335,6 +355,10 @@ fn downlink(
                 SampleKind::Put => {
                     tracing::info!(host, "actor host joined");
                     send_weights(&latest)?;
+                    if let Some((c, _)) = &shutdown {
+                        // It joined after the run ended: it is told at once.
+                        put(&Down::Control(*c))?;
+                    }
                 }
                 SampleKind::Delete => {
                     let n = lost.entry(host).or_default();

@@ -135,6 +135,10 @@ pub struct InboxCounts {
     /// nor start a later one: an end-to-end check of exactly-once, in-order
     /// delivery (counted by the learner host's relay).
     pub sequence_breaks: u64,
+    /// Records that arrived after the learner's `Shutdown` and that no
+    /// learner took (it had gone): dropped, still acknowledged, so the
+    /// actor host can finish.
+    pub after_shutdown: u64,
 }
 
 /// The learner host's side of one actor host's stream.
