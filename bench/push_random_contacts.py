@@ -1,4 +1,5 @@
-"""How often uniform random actions touch and move the object in FetchPush-v4:
+"""How often uniform random actions touch and move the object in FetchPush-v4
+(or another task, `--task`):
 Gymnasium-Robotics on MuJoCo beside `piper env` (rapier), the same action
 sequences, episodes seeded 0..N-1. Exploration on Push depends on it.
 Each piper episode starts from the MuJoCo episode's object position and goal
@@ -8,12 +9,17 @@ script also prints the grip positions' largest gap before the first contact
 
 Usage (repo root; pip install mujoco==3.11.0 gymnasium-robotics):
   cargo build --release --bin piper
-  python3 bench/push_random_contacts.py [N=200] [PIPER=target/release/piper]
+  python3 bench/push_random_contacts.py [--task FetchSlide-v4] [N=200] [PIPER=target/release/piper]
 """
 import json, subprocess, sys
 import numpy as np
 import gymnasium as gym, gymnasium_robotics
 gym.register_envs(gymnasium_robotics)
+TASK = "FetchPush-v4"
+if len(sys.argv) > 2 and sys.argv[1] == "--task":
+    TASK = sys.argv[2]
+    del sys.argv[1:3]
+print(f"task {TASK}")
 N = int(sys.argv[1]) if len(sys.argv) > 1 else 200
 rng = np.random.default_rng(0)
 acts = rng.uniform(-1, 1, size=(N, 50, 4))
@@ -23,7 +29,7 @@ def stats(name, moved, mind):
     print(f"{name}: moved >1cm {np.mean(moved>0.01):.3f}, >5cm {np.mean(moved>0.05):.3f}; "
           f"closest grip-object <5cm {np.mean(mind<0.05):.3f}, median closest {np.median(mind):.3f} m")
 
-env = gym.make("FetchPush-v4")
+env = gym.make(TASK)
 moved, mind, starts, grips = [], [], [], []
 for e in range(N):
     o, _ = env.reset(seed=e)
@@ -36,7 +42,7 @@ for e in range(N):
 stats("gymnasium-robotics/mujoco", moved, mind)
 mj_moved = np.array(moved)
 
-p = subprocess.Popen([sys.argv[2] if len(sys.argv) > 2 else "target/release/piper", "env", "--task", "FetchPush-v4"], stdin=subprocess.PIPE,
+p = subprocess.Popen([sys.argv[2] if len(sys.argv) > 2 else "target/release/piper", "env", "--task", TASK], stdin=subprocess.PIPE,
                      stdout=subprocess.PIPE, text=True)
 def req(r):
     p.stdin.write(json.dumps(r) + "\n"); p.stdin.flush()
