@@ -294,7 +294,9 @@ fn holding_bias_keeps_the_arm_still() -> TestResult {
             assert!(scene.contacts().robot.is_empty());
             still = still.max(acc.amax());
             // q̇ ≠ 0: the bias (Coriolis + gravity) at (q, q̇) is held; what is
-            // left is the implicit damping and rapier's semi-implicit velocity terms.
+            // left is the implicit damping (and, with substeps, the velocity
+            // terms' change between them; the scene treats them explicitly, as
+            // MuJoCo's Euler step does).
             let mut v = zero.clone();
             for x in v.iter_mut().take(robot_nv(&t.model)) {
                 *x = rng.uniform(-1.0, 1.0);
@@ -313,8 +315,11 @@ fn holding_bias_keeps_the_arm_still() -> TestResult {
             still < bound,
             "substeps {substeps}: arm accelerates by {still:e}"
         );
+        // One substep is MuJoCo's Euler step to rounding (before the explicit
+        // Coriolis forces of 2026-12-25: 8.3e-2 against 35 rad/s²).
+        let rel = if substeps == 1 { 1e-10 } else { 0.05 };
         assert!(
-            moving_err < 0.05 * moving_scale.max(1.0),
+            moving_err < rel * moving_scale.max(1.0),
             "substeps {substeps}: velocity-term error {moving_err:e}"
         );
     }

@@ -14,10 +14,13 @@
 /// - 3: MuJoCo's soft contact (impedance, `solref`/`solimp`/margin) on the
 ///   normal rows of the robot's contacts with the object
 ///   (`scene::soft_contact`, rapier's fifth change).
+/// - 4: the multibody's Coriolis, centrifugal and gyroscopic forces explicit,
+///   as in MuJoCo's Euler step (`IntegrationParameters::multibody_explicit_coriolis`,
+///   rapier's seventh change; 2026-12-25).
 ///
 /// Binaries before 8ea5e7d record no revision: their runs are revision 1,
 /// or 2 for those of c923327 … 8ea5e7d.
-pub const PHYSICS_REVISION: u32 = 3;
+pub const PHYSICS_REVISION: u32 = 4;
 
 pub mod annotate;
 pub mod control;

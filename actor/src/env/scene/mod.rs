@@ -230,6 +230,10 @@ impl Scene {
             // MuJoCo has no continuous collision detection; rapier's sweeps
             // every fast dynamic body against the fixed colliders by default.
             max_ccd_substeps: 0,
+            // MuJoCo's Euler step: the velocity-product forces explicit, only
+            // the damping implicit (rapier's default adds a semi-implicit
+            // Coriolis matrix, with its own factorisation).
+            multibody_explicit_coriolis: true,
             // MuJoCo's soft contact for the robot against the object (`soft_contact`).
             multibody_contact_impedance: soft_contact::robot_object_impedance(
                 model,
