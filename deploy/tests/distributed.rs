@@ -251,10 +251,19 @@ fn two_actor_processes_learn_reach_with_sac_her() {
     let d = &summary["distributed"];
     assert_eq!(d["actors"], 2);
     assert_eq!(d["actor_restarts"], 0);
-    // The lag is bounded by the queues (32 per actor + a 32-record backlog,
-    // twice: a record waits in its queue, then behind the drained ones).
+    // The queues bound the lag (32 per actor + a 32-record backlog, twice: a
+    // record waits in its queue, then behind the drained ones), plus however
+    // many updates the learner makes before new weights reach an actor. That
+    // delay has no bound on a loaded machine (a descheduled publisher or
+    // actor: 271 was seen beside a training), so the mean is held to the
+    // queue bound and the max only to a multiple of it, which still catches a
+    // backlog that grows without limit.
+    let queue_bound = 2 * (32 + 2 * 32) + 32;
     let lag_max = d["policy_lag_max"].as_u64().expect("lag");
-    assert!(lag_max <= 2 * (32 + 2 * 32) + 32, "policy lag {lag_max}");
+    let lag_mean = d["policy_lag_mean"].as_f64().expect("lag mean");
+    println!("policy lag: mean {lag_mean:.1}, max {lag_max} (queue bound {queue_bound})");
+    assert!(lag_mean <= queue_bound as f64, "policy lag mean {lag_mean}");
+    assert!(lag_max <= 4 * queue_bound, "policy lag max {lag_max}");
     // metrics.csv like the in-process trainer's: a row per 1000 steps.
     let metrics = std::fs::read_to_string(dir.join("metrics.csv")).expect("metrics.csv");
     let steps: Vec<&str> = metrics
