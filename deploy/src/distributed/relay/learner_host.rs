@@ -13,7 +13,11 @@
 //!   message per `--weights-every`), heartbeats and commands go to every
 //!   actor host; a host that joins gets the newest weights at once; a host
 //!   whose liveliness token expires (the link lease) is reported lost, and
-//!   its stream resumes where it stopped if it comes back.
+//!   its stream resumes where it stopped if it comes back. After the
+//!   learner's `Shutdown` the relay keeps relaying for [`FAREWELL`], sends the
+//!   `Shutdown` again every [`SHUTDOWN_AGAIN`] and to every host that joins
+//!   (one whose link was down at the end), and acknowledges what arrives
+//!   without waiting for a learner that has gone.
 
 use super::stream::Inbox;
 use super::wire::{Down, Keys, Up, decode, encode, unpack};
