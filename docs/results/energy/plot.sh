@@ -68,10 +68,11 @@ target/release/piper plot \
   --series "uniform replay (partial)=docs/results/energy/FetchPush-v4-crossq-uniform-42.partial.metrics.csv" \
   --out docs/results/energy/push-crossq-energy-ablation
 target/release/piper plot \
-  --title "FetchPush-v4, CrossQ+HER (reduced), no demonstrations: env physics revisions 1 and 3" \
-  --subtitle "100 eval episodes / 20k steps; rev 1: 346fe4b (2026-12-23/24); rev 3 (soft robot contact): 61cee5d (2026-12-24); one line per seed" \
+  --title "FetchPush-v4, CrossQ+HER (reduced), no demonstrations: env physics revisions 1, 3 and 4" \
+  --subtitle "100 eval episodes / 20k; rev 1 346fe4b, rev 3 61cee5d (soft contact), rev 4 d5b3bbf (explicit Coriolis)" \
   --series "rev 3, seed 42=docs/results/energy/FetchPush-v4-crossq-soft-42.metrics.csv" \
   --series "rev 3, seed 43=docs/results/energy/FetchPush-v4-crossq-soft-43.metrics.csv" \
+  --series "rev 4, seed 42=docs/results/energy/FetchPush-v4-crossq-r4-42.metrics.csv" \
   --series "rev 1, seed 42=docs/results/energy/FetchPush-v4-crossq-goalerr-42.metrics.csv" \
   --series "rev 1, seed 43=docs/results/energy/FetchPush-v4-crossq-goalerr-43.metrics.csv" \
   --out docs/results/energy/push-crossq-physics
