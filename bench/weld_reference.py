@@ -14,6 +14,7 @@ Protocol
   [-1,1], `_set_action`, 20 x `mj_step(m, d)` (instead of `mj_step(nstep=20)`), `_step_callback`,
   `_get_obs`. `--check` verifies that this gives bit-identical observations to `env.step`.
 - Per episode (T steps): `grip` = observation[0:3] after reset and after each step (T+1);
+  `grip_quat` = the gripper link's orientation (`xquat`, w x y z) at the same times (T+1);
   `object_pos` = observation[3:6] (object tasks, T+1, else null); `robot_table_normal[t]` = mean
   over the 20 substeps of step t of the summed normal force (N, `mj_contactForce`, contacts as
   returned after each `mj_step`, i.e. those of that substep's forward pass) of all contacts between
@@ -132,10 +133,13 @@ def run_episode(name, kind, task, seed, actions, goal=None, obj=None):
     goal = [round(float(x), 6) for x in goal]
     obj = None if obj is None else [round(float(x), 6) for x in obj]
     o = sim.reset(seed, goal, obj)
+    gb = sim.m.body("robot0:gripper_link").id
     grip, objp, fn, rc = [o["observation"][0:3].copy()], [o["observation"][3:6].copy()], [], []
+    quat = [sim.d.xquat[gb].copy()]
     for a in actions:
         o, f, t = sim.step(a)
         grip.append(o["observation"][0:3].copy()); objp.append(o["observation"][3:6].copy())
+        quat.append(sim.d.xquat[gb].copy())
         fn.append(f); rc.append(t)
     r6 = lambda a: np.round(np.asarray(a), 6).tolist()
     return {
@@ -143,6 +147,7 @@ def run_episode(name, kind, task, seed, actions, goal=None, obj=None):
         "object": None if obj is None else r6(obj), "goal": r6(goal),
         "actions": actions.tolist(),
         "grip": r6(grip),
+        "grip_quat": np.round(np.asarray(quat), 8).tolist(),
         "object_pos": r6(objp) if sim.has_object else None,
         "robot_table_normal": np.round(fn, 3).tolist(),
         "robot_contact": [bool(x) for x in rc],

@@ -76,6 +76,13 @@ pub const ROBOT_DOFS: usize = 9;
 pub const EFFORT_LIMITS: [f64; ROBOT_DOFS] =
     [33.82, 131.76, 76.94, 66.18, 29.35, 25.7, 7.36, 60.0, 60.0];
 
+/// The orientation part of Gymnasium's mocap action (`_set_action`'s
+/// `rot_ctrl`, quaternion w, x, y, z): every step the mocap's quaternion
+/// becomes the gripper link's plus this, unnormalised (MuJoCo normalises
+/// it), so the weld pulls the gripper about 0.59 of the way back to
+/// (1, 0, 1, 0)/√2 rather than to a fixed orientation.
+pub const MOCAP_ROT_CTRL: [f64; 4] = [1.0, 0.0, 1.0, 0.0];
+
 /// Physics steps per control step (Gymnasium's `n_substeps`).
 pub const SUBSTEPS: usize = 20;
 

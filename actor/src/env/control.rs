@@ -10,10 +10,12 @@
 //!   [`StepPlan`] made at s_t and evaluated at every substep k:
 //!
 //!   ```text
-//!   e_k   reference error to the target: e₀ = [−0.05 a_xyz ; −rot(R* R_t⁻¹)], ė₀ = J q̇_t,
-//!         ë_k = G (−B ė_k − K d e_k) + (I − G) a₀,  ė_{k+1} = ė_k + h ë_k,  e_{k+1} = e_k + h ė_{k+1}
-//!         G = A (A + R)⁻¹,  A = J M⁻¹ Jᵀ,  a₀ = −J M⁻¹ b            (at s_t)
-//!   ê_k   = [x_k − (x_t + 0.05 a_xyz) ; −rot(R* R_k⁻¹)],  v_k = J(q_k) q̇_k   (measured)
+//!   e_k   reference error to the mocap: e₀ = [−0.05 a_xyz ; −rot(R*_t R_t⁻¹)], ė₀ = J q̇_t,
+//!         ë_k = G (−B ė_k − K d e_k) + (I − G) (a₀ − C_D (ė_k − ė₀)),
+//!         ė_{k+1} = ė_k + h ë_k,  e_{k+1} = e_k + h ė_{k+1}
+//!         G = A (A + R)⁻¹,  A = J M⁻¹ Jᵀ,  a₀ = −J M⁻¹ b,  C_D = J M⁻¹ D_arm J̄   (at s_t)
+//!         R*_t = normalise(q_t + (1, 0, 1, 0))   (the mocap's orientation this step)
+//!   ê_k   = [x_k − (x_t + 0.05 a_xyz) ; −rot(R*_t R_k⁻¹)],  v_k = J(q_k) q̇_k   (measured)
 //!   F_k   = Λ (ë_k − J̇q̇ + P_ang fb_k) + m_fb P_lin fb_k,
 //!   fb_k  = 2ω_in (ė_k − v_k) + ω_in² (e_k − ê_k)
 //!   τ_k   = J(q_k)ᵀ F_k + Nᵀ (M q̈_null,k − D_arm q̇_k) + b + D (q̇_k − q̇_t)   (arm rows)
@@ -26,13 +28,21 @@
 //!   The reference is MuJoCo's weld law integrated the way MuJoCo does
 //!   (semi-implicit Euler at the 2 ms substep): solref (tc 0.02, ζ 1) and
 //!   solimp d = 0.95 give `B = 2/(d tc)`, `K = 1/(d² tc² ζ²)`, and MuJoCo's
-//!   soft-constraint solve gives the six weld rows `a₀ + G (a_ref − a₀)`:
-//!   R = diag(2.415e-3 ×3, 3.992e-2 ×3) is the weld's `efc_R` ((1 − d)/d
-//!   times the gripper's `body_invweight0`), so G ≈ 0.95 on its diagonal,
-//!   couples the rows through A, and lets the arm sag under gravity and lag
-//!   against its joints' damping by (I − G) a₀ as on MuJoCo (a small
-//!   upward step covers 0.596 of its command and a downward one 0.635;
-//!   MuJoCo 0.593 and 0.627). The inner loop tracks it with
+//!   soft-constraint solve gives the six weld rows `a₀ + G (a_ref − a₀)`.
+//!   J is the Jacobian of the gripper link's origin, the point the weld
+//!   holds, and its angular rows. R = diag(2.415e-3 ×3, 4 × 3.992e-2 ×3):
+//!   the weld's `efc_R` ((1 − d)/d times the gripper's `body_invweight0`),
+//!   its rotation rows' in rotation-vector units (MuJoCo's rotation residual
+//!   is the error quaternion's vector part, half the angle). G is ≈ 0.95 on
+//!   its translational diagonal, couples the rows through A, and lets the
+//!   arm sag under gravity and lag against its joints' damping by
+//!   (I − G) a₀ as on MuJoCo, with a₀'s damping part following the
+//!   reference's velocity within the step (J̄ = M⁻¹ Jᵀ Λ maps task to joint
+//!   velocities). Each step Gymnasium sets the mocap's orientation to the
+//!   gripper's plus (1, 0, 1, 0), normalised: the weld pulls the gripper
+//!   only about 0.59 of the way back to (1, 0, 1, 0)/√2, and the gripper
+//!   tilts as it does on MuJoCo when the arm moves (20 mrad in a full
+//!   step along x from rest). The inner loop tracks it with
 //!   ω_in = 250 s⁻¹ (ω_in h = 0.5: the explicit PD is stable and its damping
 //!   dead-beat); its linear part uses an isotropic mass m_fb, the smallest
 //!   eigenvalue of Λ's translational block, so that a blocked gripper pushes
@@ -47,7 +57,8 @@
 //!   the weld pulls only the gripper). Measured against MuJoCo on the same episodes
 //!   (`actor/tests/weld.rs`): free-space steps 0.61/0.66/0.66 of 0.05·a
 //!   (MuJoCo 0.61/0.66/0.65), a blocked gripper pushes with ≈ 20 kN per
-//!   unit action (MuJoCo 55 kN).
+//!   unit action (MuJoCo 55 kN), and the gripper's tilt under random
+//!   actions follows MuJoCo's.
 //!
 //!   The affine part of the law: [`StepPlan::affine`] is the step-mean torque
 //!   if the arm followed the reference exactly with the posture and damping
@@ -58,7 +69,7 @@
 //! * `torque`: `a ∈ [−1, 1]⁹` scaled by per-joint effort limits (the paper's
 //!   a = τ), held over the step: `A = diag(limits)`, `c = 0`, remainder 0.
 
-use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, SMatrix, SVector, UnitQuaternion, Vector3};
 use std::str::FromStr;
 
 /// Robot dofs: 7 arm joints, right finger, left finger.
@@ -133,14 +144,16 @@ pub struct RobotState {
     pub mass: MatN,
     /// b = C q̇ + G − τ_passive.
     pub bias: VecN,
-    /// Rows 0..3: grip-site linear Jacobian; rows 3..6: gripper angular Jacobian.
+    /// Rows 0..3: linear Jacobian of the weld point (the gripper link's
+    /// origin, where Gymnasium's mocap weld acts); rows 3..6: the gripper
+    /// link's angular Jacobian.
     pub jac: SMatrix<f64, 6, N>,
     /// J̇ q̇ (same rows).
     pub jdot_qd: Vec6,
     /// Gripper link orientation (world).
     pub grip_quat: UnitQuaternion<f64>,
-    /// Grip-site position (world).
-    pub grip_pos: Vector3<f64>,
+    /// The weld point (world).
+    pub weld_pos: Vector3<f64>,
 }
 
 /// τ = A·a + c, with A's first `action_dim` columns used.
@@ -202,6 +215,19 @@ impl FingerActuator {
     }
 }
 
+/// MuJoCo's weld residual for orientation is the vector part of the error
+/// quaternion, half the rotation vector for small errors, and its rows are
+/// half the angular Jacobian; in the rotation-vector coordinates used here
+/// its regulariser `efc_R` is therefore `R / (1/2)²`.
+const ROT_RESIDUAL_SCALE: f64 = 0.5;
+
+/// The mocap's orientation for a step from the gripper's `grip`
+/// (Gymnasium's `mocap_set_action`: `xquat + rot_ctrl`, normalised).
+pub fn mocap_quat(grip: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    let [w, i, j, k] = piper_protocol::fetch::MOCAP_ROT_CTRL;
+    UnitQuaternion::new_normalize(grip.into_inner() + Quaternion::new(w, i, j, k))
+}
+
 /// Gains of the Cartesian controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CartesianGains {
@@ -249,8 +275,6 @@ impl Default for CartesianGains {
 pub struct Cartesian {
     /// Gains.
     pub gains: CartesianGains,
-    /// Orientation the gripper is held at (its reset orientation).
-    pub target_quat: UnitQuaternion<f64>,
     /// Arm posture the null space is pulled toward.
     pub q_rest: SVector<f64, ARM>,
     /// Fingers locked (Reach, Push, Slide): no finger torque.
@@ -261,11 +285,11 @@ pub struct Cartesian {
     pub damping: VecN,
 }
 
-/// The measured grip pose at a substep: grip-site position, gripper
+/// The measured gripper pose at a substep: weld-point position, gripper
 /// orientation, and their velocity `J(q) q̇` (linear; angular).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GripPose {
-    /// Grip-site position (world).
+    /// Weld-point position (world; see [`RobotState::jac`]).
     pub x: Vector3<f64>,
     /// Gripper link orientation (world).
     pub rot: UnitQuaternion<f64>,
@@ -302,6 +326,8 @@ struct WeldLaw {
     mix: SMatrix<f64, 6, 6>,
     /// (I − G) a₀.
     drift: Vec6,
+    /// (I − G) J M⁻¹ D J̄: the damping's share of a₀ per unit of ė − ė₀.
+    drag: SMatrix<f64, 6, 6>,
     /// B and K d of a_ref.
     b: f64,
     k: f64,
@@ -314,6 +340,7 @@ impl WeldLaw {
         g: &CartesianGains,
         mix: SMatrix<f64, 6, 6>,
         drift: Vec6,
+        drag: SMatrix<f64, 6, 6>,
         h: f64,
         substeps: usize,
     ) -> WeldLaw {
@@ -321,6 +348,7 @@ impl WeldLaw {
         WeldLaw {
             mix,
             drift,
+            drag,
             b: 2.0 / (d * g.weld_timeconst),
             k: 1.0 / (d * d * g.weld_timeconst.powi(2) * g.weld_dampratio.powi(2)) * d,
             h,
@@ -339,7 +367,7 @@ impl WeldLaw {
     ) {
         let (mut e, mut v) = (*e0, *v0);
         for i in 0..self.n {
-            let mut a = self.mix * (v * -self.b - e * self.k);
+            let mut a = self.mix * (v * -self.b - e * self.k) - self.drag * (v - v0);
             if with_drift {
                 a += self.drift;
             }
@@ -482,9 +510,11 @@ impl Cartesian {
         let inertia = TaskInertia::new(&s.mass, &s.jac, g.epsilon);
         let lambda = inertia.lambda;
         let jt_lambda = s.jac.transpose() * lambda;
-        // e₀: where the grip is relative to the target (linear: −0.05 a;
-        // angular: minus the rotation vector taking it to the held orientation).
-        let rot_err = (self.target_quat * s.grip_quat.inverse()).scaled_axis();
+        // e₀: where the gripper is relative to the mocap (linear: −0.05 a;
+        // angular: minus the rotation vector taking it to the mocap's
+        // orientation for this step).
+        let target_quat = mocap_quat(&s.grip_quat);
+        let rot_err = (target_quat * s.grip_quat.inverse()).scaled_axis();
         let mut e0 = Vec6::zeros();
         for k in 0..3 {
             e0[k] = -ACTION_SCALE * action[k];
@@ -498,7 +528,7 @@ impl Cartesian {
             regularised[(r, r)] += if r < 3 {
                 g.weld_compliance
             } else {
-                g.weld_compliance_rot
+                g.weld_compliance_rot / (ROT_RESIDUAL_SCALE * ROT_RESIDUAL_SCALE)
             };
         }
         // (A + R)⁻¹ A, transposed (both symmetric).
@@ -507,8 +537,20 @@ impl Cartesian {
             .map(|c| c.solve(&mobility).transpose())
             .unwrap_or_else(SMatrix::<f64, 6, 6>::identity);
         let a0 = -(inertia.j_minv * s.bias);
-        let drift = (SMatrix::<f64, 6, 6>::identity() - mix) * a0;
-        let law = WeldLaw::new(g, mix, drift, h, substeps);
+        let leak = SMatrix::<f64, 6, 6>::identity() - mix;
+        let drift = leak * a0;
+        // a₀ changes within the step as the joints' damping force −D q̇
+        // does: −J M⁻¹ D J̄ (ė − ė₀), J̄ = M⁻¹ Jᵀ Λ (task to joint
+        // velocity), of which the weld lets (I − G) through as well.
+        let mut d_jbar = inertia.j_minv.transpose() * inertia.lambda;
+        for r in 0..N {
+            let d = if r < ARM { self.damping[r] } else { 0.0 };
+            for c in 0..6 {
+                d_jbar[(r, c)] *= d;
+            }
+        }
+        let drag = leak * inertia.j_minv * d_jbar;
+        let law = WeldLaw::new(g, mix, drift, drag, h, substeps);
         // The fingers get their actuators' force alone, as on MuJoCo.
         let mut base = s.bias;
         base.fixed_rows_mut::<2>(ARM).fill(0.0);
@@ -531,8 +573,8 @@ impl Cartesian {
             jdot_qd: s.jdot_qd,
             e0,
             v0,
-            target: s.grip_pos + Vector3::new(action[0], action[1], action[2]) * ACTION_SCALE,
-            target_quat: self.target_quat,
+            target: s.weld_pos + Vector3::new(action[0], action[1], action[2]) * ACTION_SCALE,
+            target_quat,
             q0: s.q,
             qd0: s.qd,
             base,
@@ -703,7 +745,7 @@ mod tests {
             jac,
             jdot_qd: Vec6::from_fn(|i, _| 0.01 * i as f64),
             grip_quat: UnitQuaternion::from_euler_angles(0.1, -0.2, 0.05),
-            grip_pos: Vector3::new(1.3, 0.7, 0.5),
+            weld_pos: Vector3::new(1.3, 0.7, 0.5),
         }
     }
 
@@ -720,7 +762,6 @@ mod tests {
                     dn: 0.0,
                     ..CartesianGains::default()
                 },
-                target_quat: UnitQuaternion::identity(),
                 q_rest: SVector::<f64, ARM>::zeros(),
                 blocked_gripper: blocked,
                 fingers: Some(
@@ -730,7 +771,7 @@ mod tests {
                         ctrlrange: [0.0, 0.2],
                     }; 2],
                 ),
-                damping: VecN::zeros(),
+                damping: VecN::from_fn(|i, _| if i < ARM { 50.0 } else { 1000.0 }),
             };
             for action in [[0.0; 4], [1.0, -0.5, 0.25, 0.7], [-1.0, 1.0, -1.0, -1.0]] {
                 let mut plan = ctl.plan(&s, &action, 20, 0.002);
@@ -767,6 +808,7 @@ mod tests {
             &g,
             SMatrix::<f64, 6, 6>::identity() * f,
             Vec6::zeros(),
+            SMatrix::<f64, 6, 6>::zeros(),
             0.002,
             20,
         );

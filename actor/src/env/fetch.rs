@@ -300,7 +300,6 @@ impl FetchEnv {
         let cartesian = Cartesian {
             gains: CartesianGains::default(),
             fingers,
-            target_quat: data.xquat[gripper_body],
             q_rest: SVector::<f64, ARM>::from_column_slice(&q0[..ARM]),
             blocked_gripper: params.block_gripper,
             damping: VecN::from_iterator(model.dofs.iter().take(N).map(|d| {
@@ -540,7 +539,15 @@ impl FetchEnv {
             let ann = &mut self.annotation;
             ann.q = state.q;
             ann.qd = state.qd;
-            ann.grip_jac = state.jac.fixed_rows::<3>(0).into_owned();
+            // The grip site's Jacobian (the controller's is the weld point's).
+            jacobian::site(
+                &self.locked.model,
+                &self.data,
+                self.layout.grip_site,
+                &mut self.jacp,
+                &mut self.jacr,
+            )?;
+            ann.grip_jac = SMatrix::<f64, 3, N>::from_fn(|r, c| self.jacp[(r, c)]);
             ann.mass = state.mass;
             ann.gravity = VecN::from_iterator(self.data.qfrc_gravity.iter().take(N).copied());
             ann.a = affine.a;
@@ -564,7 +571,6 @@ impl FetchEnv {
             qpos,
             qvel,
             qfrc_contact,
-            layout,
             gripper_body,
             cartesian,
             limits,
@@ -586,13 +592,7 @@ impl FetchEnv {
             let tau = match &mut plan {
                 Some(p) => {
                     let d_k: &mut Data = if k == 0 { data } else { sub_data };
-                    let grip = grip_pose(
-                        model,
-                        d_k,
-                        (layout.grip_site, *gripper_body),
-                        (jacp, jacr),
-                        &qd_k,
-                    )?;
+                    let grip = weld_pose(model, d_k, *gripper_body, (jacp, jacr), &qd_k)?;
                     p.torque(k, &q_k, &qd_k, &grip, || {
                         if k > 0 && !annotate {
                             piper_oracle::crba::mass_matrix(model, d_k);
@@ -838,10 +838,10 @@ impl FetchEnv {
         let model = &self.locked.model;
         let d = &self.data;
         let qd = VecN::from_column_slice(&self.qvel[..N]);
-        let grip = grip_pose(
+        let grip = weld_pose(
             model,
             d,
-            (self.layout.grip_site, self.gripper_body),
+            self.gripper_body,
             (&mut self.jacp, &mut self.jacr),
             &qd,
         )?;
@@ -859,7 +859,7 @@ impl FetchEnv {
             jac: grip.jac,
             jdot_qd,
             grip_quat: grip.rot,
-            grip_pos: p,
+            weld_pos: p,
         })
     }
 
@@ -879,17 +879,18 @@ impl FetchEnv {
     }
 }
 
-/// Grip-site position, gripper orientation, J and `J q̇` from `d` (the
-/// oracle at some state; `(site, body)` the grip site and the gripper body)
-/// and robot velocities `qd`; `jacp`, `jacr` are scratch.
-fn grip_pose(
+/// The weld point (the gripper body's origin, where Gymnasium's mocap weld
+/// acts), the gripper's orientation, J and `J q̇` from `d` (the oracle at
+/// some state) and robot velocities `qd`; `jacp`, `jacr` are scratch.
+fn weld_pose(
     model: &Model,
     d: &Data,
-    (site, body): (usize, usize),
+    body: usize,
     (jacp, jacr): (&mut Matrix3xX<f64>, &mut Matrix3xX<f64>),
     qd: &VecN,
 ) -> Result<GripPose, EnvError> {
-    jacobian::site(model, d, site, jacp, jacr)?;
+    let px = d.xpos[body];
+    jacobian::point(model, d, body, &px, jacp, jacr)?;
     let mut jac = SMatrix::<f64, 6, N>::zeros();
     for c in 0..N {
         for r in 0..3 {
@@ -898,7 +899,7 @@ fn grip_pose(
         }
     }
     Ok(GripPose {
-        x: d.site_xpos[site],
+        x: px,
         rot: d.xquat[body],
         vel: jac * qd,
         jac,

@@ -17,10 +17,15 @@
 /// - 4: the multibody's Coriolis, centrifugal and gyroscopic forces explicit,
 ///   as in MuJoCo's Euler step (`IntegrationParameters::multibody_explicit_coriolis`,
 ///   rapier's seventh change; 2026-12-25).
+/// - 5: the Cartesian controller's weld as Gymnasium's: it holds the
+///   gripper link's origin (not the grip site), the mocap's orientation is
+///   reset to the gripper's plus (1, 0, 1, 0) every step, its rotation
+///   rows have MuJoCo's half-angle regulariser, and the joints' damping
+///   within a step leaks through it (`control`; 2026-12-25).
 ///
 /// Binaries before 8ea5e7d record no revision: their runs are revision 1,
 /// or 2 for those of c923327 … 8ea5e7d.
-pub const PHYSICS_REVISION: u32 = 4;
+pub const PHYSICS_REVISION: u32 = 5;
 
 pub mod annotate;
 pub mod control;
