@@ -54,7 +54,7 @@ target/release/piper plot \
   --series "rev 2, seed 43 (stopped at 329k)=docs/results/energy/FetchSlide-v4-crossq-pyramid-43.partial.metrics.csv" \
   --series "rev 3, seed 42 (stopped at 281k)=docs/results/energy/FetchSlide-v4-crossq-soft-42.partial.metrics.csv" \
   --series "rev 3, seed 42, n_step 3 (b387935, 2026-12-25)=docs/results/energy/FetchSlide-v4-crossq-nstep3-42.metrics.csv" \
-  --series "rev 4, seed 42 (stopped at 423k)=docs/results/energy/FetchSlide-v4-crossq-r4-42.partial.metrics.csv" \
+  --series "rev 4, seed 42=docs/results/energy/FetchSlide-v4-crossq-r4-42.metrics.csv" \
   --out docs/results/energy/slide-pyramid
 target/release/piper plot \
   --title "FetchPush-v4, CrossQ+HER, no demonstrations, seed 42: the paper's physics" \
@@ -70,10 +70,11 @@ target/release/piper plot \
   --out docs/results/energy/push-crossq-energy-ablation
 target/release/piper plot \
   --title "FetchPush-v4, CrossQ+HER (reduced), no demonstrations: env physics revisions 1, 3 and 4" \
-  --subtitle "100 eval episodes / 20k; rev 1 346fe4b, rev 3 61cee5d (soft contact), rev 4 d5b3bbf (explicit Coriolis)" \
+  --subtitle "100 eval episodes / 20k; rev 1 346fe4b, rev 3 61cee5d (soft contact), rev 4 d5b3bbf and 8280800 (explicit Coriolis)" \
   --series "rev 3, seed 42=docs/results/energy/FetchPush-v4-crossq-soft-42.metrics.csv" \
   --series "rev 3, seed 43=docs/results/energy/FetchPush-v4-crossq-soft-43.metrics.csv" \
   --series "rev 4, seed 42=docs/results/energy/FetchPush-v4-crossq-r4-42.metrics.csv" \
+  --series "rev 4, seed 43=docs/results/energy/FetchPush-v4-crossq-r4-43.metrics.csv" \
   --series "rev 1, seed 42=docs/results/energy/FetchPush-v4-crossq-goalerr-42.metrics.csv" \
   --series "rev 1, seed 43=docs/results/energy/FetchPush-v4-crossq-goalerr-43.metrics.csv" \
   --out docs/results/energy/push-crossq-physics
