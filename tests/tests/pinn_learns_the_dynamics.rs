@@ -252,6 +252,9 @@ fn a_pinn_trained_to_convergence_shrinks_the_residual_on_held_out_steps() {
         free_rms <= 0.1,
         "trained PINN leaves {free_rms} on steps without a limit or contact (target 0.1)"
     );
-    assert!(after <= 0.11, "trained PINN leaves {after} on all held-out steps");
+    assert!(
+        after <= 0.11,
+        "trained PINN leaves {after} on all held-out steps"
+    );
     assert!(after < 0.1 * before, "untrained {before}, trained {after}");
 }
