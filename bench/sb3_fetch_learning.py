@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Train Stable-Baselines3 on Gymnasium-Robotics FetchReach-v4 (reference learning curves for PIPER).
+"""Train Stable-Baselines3 on Gymnasium-Robotics Fetch*-v4 (reference learning curves for PIPER).
 
 Purpose: sample efficiency and wall time of the reference Python stack (SB3 + HER on MuJoCo
 3.11.0) under one evaluation protocol, to put next to PIPER's own trainer.
@@ -12,6 +12,7 @@ Usage (from the repo root; the machine may be shared, so nice it):
   nice -n 19 python3 bench/sb3_fetch_learning.py --algo {sac,td3,ppo} [--seed 0] [--steps N]
         [--eval-episodes 100] [--eval-every 1000] [--threads 1] [--json out.json|-] [--csv out.csv|-]
   e.g. nice -n 19 python3 bench/sb3_fetch_learning.py --algo sac --steps 6000 --eval-episodes 20
+  The contact tasks: --algo {sac-contact,tqc-contact} [--env FetchPush-v4] --eval-every 20000
 
 Hyperparameters (rl-baselines3-zoo, hyperparams/*.yml; the zoo lists FetchReach-v1, the v4 env
 is the same task on the mujoco bindings):
@@ -85,6 +86,16 @@ ALGOS = {
     "td3": dict(env_id="FetchReach-v4", steps=25_000, n_envs=1, net_arch=[64, 64], noise_sigma=0.1,
                 kwargs=dict(buffer_size=1_000_000, batch_size=256, gamma=0.95, learning_rate=1e-3,
                             learning_starts=1000)),
+    # The contact tasks at the sizes of PIPER's `reduced` presets (deploy/presets/slide.toml
+    # sac-reduced, tqc-reduced; without what SB3 lacks: epsilon-random actions, TD-target clipping,
+    # energy-based episode prioritisation, the goal-error input): FetchSlide-v4 unless --env.
+    "sac-contact": dict(env_id="FetchSlide-v4", steps=500_000, n_envs=1, net_arch=[256, 256],
+                        kwargs=dict(buffer_size=1_000_000, batch_size=256, gamma=0.98, learning_rate=1e-3,
+                                    learning_starts=1000, ent_coef="auto", tau=0.01)),
+    "tqc-contact": dict(env_id="FetchSlide-v4", steps=500_000, n_envs=1, net_arch=[256, 256],
+                        kwargs=dict(buffer_size=1_000_000, batch_size=512, gamma=0.95, learning_rate=1e-3,
+                                    learning_starts=1000, ent_coef="auto", tau=0.05, train_freq=2,
+                                    top_quantiles_to_drop_per_net=2)),
     "ppo": dict(env_id="FetchReachDense-v4", steps=200_000, n_envs=4, net_arch=[64, 64],
                 kwargs=dict(n_steps=256, batch_size=64, n_epochs=10, gamma=0.95, gae_lambda=0.95,
                             learning_rate=3e-4, clip_range=0.2, ent_coef=0.0)),
@@ -149,15 +160,17 @@ class Evaluator:
 
 
 def main():
-    ap = argparse.ArgumentParser(description="Train SB3 (HER) on Gymnasium-Robotics FetchReach-v4.")
+    ap = argparse.ArgumentParser(description="Train SB3 (HER) on Gymnasium-Robotics Fetch*-v4.")
     ap.add_argument("--algo", required=True, choices=sorted(ALGOS))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--steps", type=int, default=0,
-                    help="env steps (default 0 = zoo budget: sac 20000, td3 25000, ppo 200000)")
+                    help="env steps (default 0 = zoo budget: sac 20000, td3 25000, ppo 200000; "
+                         "sac-contact, tqc-contact 500000)")
     ap.add_argument("--eval-episodes", type=int, default=100)
     ap.add_argument("--eval-every", type=int, default=1000, help="env steps between evaluations")
     ap.add_argument("--threads", type=int, default=1, help="torch.set_num_threads (default 1)")
     ap.add_argument("--net-arch", default="", help="override hidden sizes, e.g. 256,256")
+    ap.add_argument("--env", default="", help="override the env id, e.g. FetchPush-v4 (sac-contact, tqc-contact)")
     ap.add_argument("--no-norm-reward", action="store_true",
                     help="VecNormalize observations only (the zoo normalises rewards too)")
     ap.add_argument("--json", metavar="PATH", help="write the summary (with the curve) as JSON; '-' = stdout")
@@ -182,7 +195,7 @@ def main():
 
     torch.set_num_threads(args.threads)
     spec = ALGOS[args.algo]
-    env_id = spec["env_id"]
+    env_id = args.env or spec["env_id"]
     steps = args.steps or spec["steps"]
     net_arch = [int(x) for x in args.net_arch.split(",")] if args.net_arch else list(spec["net_arch"])
     kwargs = dict(spec["kwargs"])
@@ -202,8 +215,12 @@ def main():
     venv = DummyVecEnv([make_env for _ in range(spec["n_envs"])])
     venv = VecNormalize(venv, norm_obs=True, norm_reward=not args.no_norm_reward, gamma=gamma)
     common = dict(policy_kwargs=dict(net_arch=net_arch), seed=args.seed, device="cpu", verbose=0)
-    if args.algo == "sac":
+    if args.algo in ("sac", "sac-contact"):
         model = SAC("MultiInputPolicy", venv, replay_buffer_class=HerReplayBuffer,
+                    replay_buffer_kwargs=dict(HER_KWARGS), **kwargs, **common)
+    elif args.algo == "tqc-contact":
+        from sb3_contrib import TQC
+        model = TQC("MultiInputPolicy", venv, replay_buffer_class=HerReplayBuffer,
                     replay_buffer_kwargs=dict(HER_KWARGS), **kwargs, **common)
     elif args.algo == "td3":
         n_act = venv.action_space.shape[0]
