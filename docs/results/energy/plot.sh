@@ -47,7 +47,7 @@ target/release/piper plot \
   --out docs/results/energy/slide-crossq
 target/release/piper plot \
   --title "FetchSlide-v4, CrossQ+HER (reduced), no demos: the env physics revisions" \
-  --subtitle "100 eval episodes / 20k steps; rev 1: 8df1b82, ab20c13; rev 2: c923327, dd1cbc7; rev 3: 61cee5d; rev 4: 8280800; 2026-12-24/25" \
+  --subtitle "100 eval episodes / 20k steps; rev 1: 8df1b82, ab20c13; rev 2: c923327, dd1cbc7; rev 3: 61cee5d; rev 4: 8280800; rev 5: 704c17d; 2026-12-24/25" \
   --series "rev 1, seed 42=docs/results/energy/FetchSlide-v4-crossq-goalerr-42.metrics.csv" \
   --series "rev 2, seed 42=docs/results/energy/FetchSlide-v4-crossq-pyramid-42.metrics.csv" \
   --series "rev 2, seed 42, random_eps 0.1 (stopped at 222k)=docs/results/energy/FetchSlide-v4-crossq-pyr-eps01-42.partial.metrics.csv" \
@@ -55,6 +55,8 @@ target/release/piper plot \
   --series "rev 3, seed 42 (stopped at 281k)=docs/results/energy/FetchSlide-v4-crossq-soft-42.partial.metrics.csv" \
   --series "rev 3, seed 42, n_step 3 (b387935, 2026-12-25)=docs/results/energy/FetchSlide-v4-crossq-nstep3-42.metrics.csv" \
   --series "rev 4, seed 42=docs/results/energy/FetchSlide-v4-crossq-r4-42.metrics.csv" \
+  --series "rev 5, seed 42=docs/results/energy/FetchSlide-v4-crossq-r5-42.metrics.csv" \
+  --series "rev 5, seed 42, critics [512, 512] (partial)=docs/results/energy/FetchSlide-v4-crossq-r5-wide-42.partial.metrics.csv" \
   --out docs/results/energy/slide-pyramid
 target/release/piper plot \
   --title "FetchPush-v4, CrossQ+HER, no demonstrations, seed 42: the paper's physics" \
