@@ -9,6 +9,7 @@
 //! `cargo test --release -p piper-actor --test weld -- --nocapture` prints
 //! every figure beside MuJoCo's.
 
+use nalgebra::{Quaternion, UnitQuaternion};
 use piper_actor::env::control::{ACTION_SCALE, ControlMode};
 use piper_actor::env::fetch::{EnvConfig, FetchEnv, Preset, ResetOverrides};
 use serde::Deserialize;
@@ -332,10 +333,11 @@ fn random_actions_track_mujocos_gripper_path() {
     assert!(mean <= 0.008, "mean grip gap {mean} m");
 }
 
-/// The angle (rad) of the rotation from quaternion `b` to `a` (w, x, y, z).
+/// The angle (rad) of the rotation between quaternions `a` and `b` (w, x, y, z).
 fn angle_between(a: &[f64; 4], b: &[f64; 4]) -> f64 {
-    let dot = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]).abs();
-    2.0 * dot.min(1.0).acos()
+    let unit =
+        |q: &[f64; 4]| UnitQuaternion::new_normalize(Quaternion::new(q[0], q[1], q[2], q[3]));
+    unit(a).angle_to(&unit(b))
 }
 
 /// Gymnasium's weld does not hold the gripper's orientation rigidly: every

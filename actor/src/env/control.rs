@@ -544,10 +544,9 @@ impl Cartesian {
         // velocity), of which the weld lets (I − G) through as well.
         let mut d_jbar = inertia.j_minv.transpose() * inertia.lambda;
         for r in 0..N {
-            let d = if r < ARM { self.damping[r] } else { 0.0 };
-            for c in 0..6 {
-                d_jbar[(r, c)] *= d;
-            }
+            d_jbar
+                .row_mut(r)
+                .scale_mut(if r < ARM { self.damping[r] } else { 0.0 });
         }
         let drag = leak * inertia.j_minv * d_jbar;
         let law = WeldLaw::new(g, mix, drift, drag, h, substeps);
