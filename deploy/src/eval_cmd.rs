@@ -9,7 +9,7 @@ use crate::train::checkpoint;
 use crate::train::run_loop::{RunState, env_config};
 use anyhow::{Context, Result, bail};
 use clap::Parser;
-use piper_actor::env::fetch::{FetchEnv, Observation, StepOutcome};
+use piper_actor::env::fetch::{EnvConfig, FetchEnv, Observation, StepOutcome};
 use piper_actor::eval::{EVAL_SEED, EvalObserver, EvalResult, eval_env, evaluate_observed};
 use piper_learner::config::TrainConfig;
 use piper_oracle::model::GeomShape;
@@ -264,9 +264,9 @@ fn read_config(run: &Path) -> Result<TrainConfig> {
         .with_context(|| format!("is {} a run directory?", run.display()))
 }
 
-/// The checkpoint to evaluate: `--checkpoint`, else the run's.
-fn checkpoint_dir(args: &Args) -> Result<PathBuf> {
-    match &args.checkpoint {
+/// The checkpoint to load: `checkpoint`, else the run's.
+fn checkpoint_dir(run: &Path, checkpoint: Option<&Path>) -> Result<PathBuf> {
+    match checkpoint {
         Some(dir) => {
             if !dir.join("trainer.json").is_file() {
                 bail!(
@@ -274,29 +274,38 @@ fn checkpoint_dir(args: &Args) -> Result<PathBuf> {
                     dir.display()
                 );
             }
-            Ok(dir.clone())
+            Ok(dir.to_path_buf())
         }
-        None => checkpoint::dir_to_load(&args.run).with_context(|| {
+        None => checkpoint::dir_to_load(run).with_context(|| {
             format!(
                 "{} holds no checkpoint (checkpoint/ with trainer.json); is the run finished?",
-                args.run.display()
+                run.display()
             )
         }),
     }
 }
 
-/// Runs `piper eval`.
-pub fn run(args: &Args) -> Result<()> {
-    let cfg = read_config(&args.run)?;
-    let env_cfg = env_config(&cfg).with_context(|| {
-        format!(
-            "bad configuration {}",
-            args.run.join("config.toml").display()
-        )
-    })?;
-    let dir = checkpoint_dir(args)?;
-    // The policy as the actors run it (`policy.f32`, the flat weights with
-    // the observation normaliser), without loading the replay buffer.
+/// A run's trained policy as the actors run it, with what it was loaded from.
+pub struct LoadedPolicy {
+    /// The run's configuration (`config.toml`).
+    pub cfg: TrainConfig,
+    /// The environment the run trained on.
+    pub env_cfg: EnvConfig,
+    /// The checkpoint directory the weights came from.
+    pub dir: PathBuf,
+    /// Env steps the checkpoint was trained for, if its trainer.json says.
+    pub env_steps: Option<u64>,
+    /// The policy (`policy.f32`: the flat weights with the observation normaliser).
+    pub policy: Policy,
+}
+
+/// Loads the policy of run directory `run` from `checkpoint` (default: the
+/// run's), without its replay buffer; every error names the file.
+pub fn load_policy(run: &Path, checkpoint: Option<&Path>) -> Result<LoadedPolicy> {
+    let cfg = read_config(run)?;
+    let env_cfg = env_config(&cfg)
+        .with_context(|| format!("bad configuration {}", run.join("config.toml").display()))?;
+    let dir = checkpoint_dir(run, checkpoint)?;
     let spec = crate::distributed::policy_spec(&cfg, crate::distributed::env_dims(&env_cfg)?);
     let path = dir.join("policy.f32");
     let bytes = std::fs::read(&path).with_context(|| format!("read {}", path.display()))?;
@@ -317,7 +326,26 @@ pub fn run(args: &Args) -> Result<()> {
         .ok()
         .and_then(|t| serde_json::from_str::<RunState>(&t).ok())
         .map(|s| s.env_steps);
-    let mut policy = Policy::new(spec, weights).context("build the policy from the checkpoint")?;
+    let policy = Policy::new(spec, weights)
+        .with_context(|| format!("build the policy from {}", path.display()))?;
+    Ok(LoadedPolicy {
+        cfg,
+        env_cfg,
+        dir,
+        env_steps,
+        policy,
+    })
+}
+
+/// Runs `piper eval`.
+pub fn run(args: &Args) -> Result<()> {
+    let LoadedPolicy {
+        cfg,
+        env_cfg,
+        dir,
+        env_steps,
+        mut policy,
+    } = load_policy(&args.run, args.checkpoint.as_deref())?;
     let mut env = eval_env(&env_cfg).context("build the evaluation environment")?;
     let (idx, names, arm, fingers) = robot_bodies(&env);
     let mut recorder = Recorder {

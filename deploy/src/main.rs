@@ -1,5 +1,6 @@
 //! `piper`: the one user-facing command of PIPER.
 
+mod act_cmd;
 mod bench;
 mod distributed;
 mod env_cmd;
@@ -49,6 +50,10 @@ enum Command {
     /// distance, smoothness, jerk, energy); `--record` writes the episodes
     /// for `piper view`.
     Eval(eval_cmd::Args),
+    /// Serve a trained run's policy as JSON lines on stdin/stdout
+    /// (observation dict in, deterministic action out), to drive another
+    /// simulator of the task.
+    Act(act_cmd::Args),
     /// Write a self-contained HTML page playing a `piper eval --record` file.
     View(view::Args),
     /// The paper's Tables 2 and 3: run the matrix of seeds, variants and
@@ -92,6 +97,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(&args),
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval_cmd::run(&args),
+        Command::Act(args) => act_cmd::run(&args),
         Command::View(args) => view::run(&args),
         Command::Plot(args) => plot_cmd::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),

@@ -2,6 +2,19 @@
 //! with per-dimension mean and variance updated from batches (Chan et al.'s
 //! parallel form of Welford's algorithm, as Stable-Baselines3's
 //! `RunningMeanStd`), so it is exact whatever the batch split.
+//!
+//! A dimension whose every sample so far was the same value normalises to
+//! 0 (its scale is 0): it carries no information, and the network's weights
+//! on it never received a gradient. Scaled by `1/√(σ² + ε)` instead, where
+//! σ² only decays as the prior count over the samples (1e-4/n), any
+//! deviation at deployment saturates at ±c. Measured (`python3
+//! bench/policy_on_mujoco.py`, README "A policy trained here, on MuJoCo"):
+//! FetchPush policies trained here (0.83–0.94 on 50 paired episodes here)
+//! reached 0.10–0.18 on Gymnasium-Robotics' MuJoCo env, whose blocked
+//! fingers report positions and velocities of ~10⁻³ where ours report
+//! exactly 0, and 0.88–0.97 with those four inputs zeroed. On data whose
+//! constant dimensions are exactly 0 (the blocked fingers) training is
+//! unchanged: `(0 − 0)·s` is 0 with either scale.
 
 use serde::{Deserialize, Serialize};
 
@@ -15,6 +28,13 @@ pub struct RunningNorm {
     pub clip: f64,
     /// ε added to the variance.
     pub epsilon: f64,
+    /// Smallest and largest value seen per dimension (empty until the first
+    /// update, and in a normaliser saved before they were kept, which then
+    /// treats every dimension as varying).
+    #[serde(default)]
+    lo: Vec<f64>,
+    #[serde(default)]
+    hi: Vec<f64>,
 }
 
 impl RunningNorm {
@@ -26,6 +46,25 @@ impl RunningNorm {
             count: 1e-4,
             clip,
             epsilon: 1e-8,
+            lo: Vec::new(),
+            hi: Vec::new(),
+        }
+    }
+
+    /// Whether every sample of dimension `k` so far had the same value.
+    pub fn is_constant(&self, k: usize) -> bool {
+        self.lo
+            .get(k)
+            .zip(self.hi.get(k))
+            .is_some_and(|(l, h)| l == h)
+    }
+
+    /// `1/√(σ² + ε)` of dimension `k`, or 0 if it has been constant.
+    fn scale(&self, k: usize) -> f64 {
+        if self.is_constant(k) {
+            0.0
+        } else {
+            1.0 / (self.var[k] + self.epsilon).sqrt()
         }
     }
 
@@ -64,6 +103,17 @@ impl RunningNorm {
         if n == 0.0 {
             return;
         }
+        if self.lo.is_empty() && self.count <= 1e-4 {
+            self.lo = vec![f64::INFINITY; d];
+            self.hi = vec![f64::NEG_INFINITY; d];
+        }
+        if self.lo.len() == d {
+            for (i, &x) in batch.iter().enumerate() {
+                let k = i % d;
+                self.lo[k] = self.lo[k].min(f64::from(x));
+                self.hi[k] = self.hi[k].max(f64::from(x));
+            }
+        }
         for k in 0..d {
             let col = batch.iter().skip(k).step_by(d).map(|&x| f64::from(x));
             let bmean = col.clone().sum::<f64>() / n;
@@ -77,24 +127,26 @@ impl RunningNorm {
         self.count += n;
     }
 
-    /// The statistics as the policy's f32 `(μ, s = 1/√(σ² + ε))`, what
-    /// [`piper_protocol::policy::normalize_into`] applies.
+    /// The statistics as the policy's f32 `(μ, s = 1/√(σ² + ε))` (s = 0 for
+    /// a constant dimension), what [`piper_protocol::policy::normalize_into`]
+    /// applies.
     pub fn export(&self) -> (Vec<f32>, Vec<f32>) {
         let mean = self.mean.iter().map(|&m| m as f32).collect();
-        let scale = self
-            .var
-            .iter()
-            .map(|&v| (1.0 / (v + self.epsilon).sqrt()) as f32)
-            .collect();
+        let scale = (0..self.dim()).map(|k| self.scale(k) as f32).collect();
         (mean, scale)
     }
 
     /// Normalises rows in place.
     pub fn normalize(&self, rows: &mut [f32]) {
         let d = self.dim();
+        let scale: Vec<f64> = (0..d).map(|k| self.scale(k)).collect();
         for (i, x) in rows.iter_mut().enumerate() {
             let k = i % d;
-            let z = (f64::from(*x) - self.mean[k]) / (self.var[k] + self.epsilon).sqrt();
+            let z = if scale[k] == 0.0 {
+                0.0
+            } else {
+                (f64::from(*x) - self.mean[k]) / (self.var[k] + self.epsilon).sqrt()
+            };
             *x = z.clamp(-self.clip, self.clip) as f32;
         }
     }
@@ -131,6 +183,50 @@ mod tests {
             assert!((split.mean()[k] - one.mean()[k]).abs() < 1e-12);
             assert!((split.var()[k] - one.var()[k]).abs() < 1e-10);
         }
+    }
+
+    #[test]
+    fn a_dimension_that_never_varied_is_ignored_at_deployment() {
+        // Column 0 varies, column 1 is always 0 (a blocked finger), column 2
+        // always 2.5.
+        let mut n = RunningNorm::new(3, 5.0);
+        let rows: Vec<f32> = (0..100_000)
+            .flat_map(|i| [(i % 1000) as f32 * 0.01, 0.0, 2.5])
+            .collect();
+        for chunk in rows.chunks(3 * 256) {
+            n.update(chunk);
+        }
+        assert!(!n.is_constant(0) && n.is_constant(1) && n.is_constant(2));
+        // Another simulator's blocked finger reports 1e-3: normalised to 0,
+        // where 1/√(σ² + ε) would have sent it to the clip.
+        let mut x = [5.0, 1e-3, 2.5];
+        n.normalize(&mut x);
+        assert_eq!((x[1], x[2]), (0.0, 0.0));
+        assert!(1e-3 / (n.var()[1] + n.epsilon).sqrt() > n.clip);
+        let (_, scale) = n.export();
+        assert_eq!((scale[1], scale[2]), (0.0, 0.0));
+        assert!(scale[0] > 0.0);
+        // One different value and it is a dimension like any other.
+        n.update(&[0.0, 1e-3, 2.5]);
+        assert!(!n.is_constant(1) && n.export().1[1] > 0.0);
+    }
+
+    #[test]
+    fn a_normaliser_saved_without_ranges_keeps_every_dimension() {
+        let mut n = RunningNorm::new(2, 5.0);
+        n.update(&[1.0, 0.0, 2.0, 0.0]);
+        let mut json: serde_json::Value = serde_json::to_value(&n).unwrap();
+        let obj = json.as_object_mut().unwrap();
+        obj.remove("lo");
+        obj.remove("hi");
+        let old: RunningNorm = serde_json::from_value(json).unwrap();
+        assert!(!old.is_constant(1));
+        let (_, scale) = old.export();
+        assert!(
+            scale[1] > 1.0,
+            "the scale it was trained with: {}",
+            scale[1]
+        );
     }
 
     #[test]
