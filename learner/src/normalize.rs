@@ -215,11 +215,13 @@ mod tests {
     fn a_normaliser_saved_without_ranges_keeps_every_dimension() {
         let mut n = RunningNorm::new(2, 5.0);
         n.update(&[1.0, 0.0, 2.0, 0.0]);
-        let mut json: serde_json::Value = serde_json::to_value(&n).unwrap();
-        let obj = json.as_object_mut().unwrap();
+        let mut json: serde_json::Value = serde_json::to_value(&n).expect("serialise");
+        let obj = json
+            .as_object_mut()
+            .expect("a struct serialises as an object");
         obj.remove("lo");
         obj.remove("hi");
-        let old: RunningNorm = serde_json::from_value(json).unwrap();
+        let old: RunningNorm = serde_json::from_value(json).expect("deserialise");
         assert!(!old.is_constant(1));
         let (_, scale) = old.export();
         assert!(
