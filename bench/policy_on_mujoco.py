@@ -16,8 +16,13 @@ Protocol (as bench/mujoco_scripted.py)
 - Prints the success rate on each, the episodes both solve / only one solves, and the final
   distance (median, 10-90 %) on each.
 
+- `--zero-blocked-fingers` (a diagnostic for Push, Slide and Reach, whose gripper is blocked):
+  the policy reads 0 for the fingers' positions and velocities (observation[9:11] and [23:25];
+  [3:5] and [8:10] on Reach) on both simulators. MuJoCo's blocked fingers report ~1e-3 there,
+  ours exactly 0.
+
 Usage (repo root; pip install mujoco==3.11.0 gymnasium-robotics==1.4.2 numpy):
-  python3 bench/policy_on_mujoco.py --run RUN_DIR [--checkpoint DIR] [--episodes 100] [--piper target/release/piper]
+  python3 bench/policy_on_mujoco.py --run RUN_DIR [--checkpoint DIR] [--episodes 100] [--piper target/release/piper] [--zero-blocked-fingers]
 """
 import argparse, json, os, subprocess, sys
 
@@ -54,10 +59,17 @@ class PolicyServer:
         self.p.wait(timeout=30)
 
 
-def episode(env, policy, seed, goal, obj):
+def finger_inputs(obs_dim):
+    """Indices of the fingers' positions and velocities in the observation."""
+    return [3, 4, 8, 9] if obs_dim == 10 else [9, 10, 23, 24]
+
+
+def episode(env, policy, seed, goal, obj, zero_fingers=False):
     """Final distance to the goal (m) after STEPS steps of `policy` from the paired reset."""
     o, g, ag = env.reset(seed, goal, obj)
     for _ in range(STEPS):
+        if zero_fingers:
+            o = o.copy(); o[finger_inputs(len(o))] = 0.0
         o, g, ag = env.step(policy(o, ag, g))
     return float(np.linalg.norm(ag - g))
 
@@ -77,6 +89,7 @@ def main():
     ap.add_argument("--checkpoint")
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--piper", default="target/release/piper")
+    ap.add_argument("--zero-blocked-fingers", action="store_true")
     args = ap.parse_args()
     task = task_of(args.run)
     mj, pe = MujocoEnv(task), PiperEnv(args.piper, task)
@@ -85,15 +98,16 @@ def main():
     try:
         for seed in range(args.episodes):
             goal, obj = mj.sample(seed)
-            d_mj.append(episode(mj, policy, seed, goal, obj))
-            d_pe.append(episode(pe, policy, seed, goal, obj))
+            d_mj.append(episode(mj, policy, seed, goal, obj, args.zero_blocked_fingers))
+            d_pe.append(episode(pe, policy, seed, goal, obj, args.zero_blocked_fingers))
     finally:
         policy.close(); pe.close()
     d_mj, d_pe = np.array(d_mj), np.array(d_pe)
     s_mj, s_pe = d_mj < 0.05, d_pe < 0.05
     print(f"# python3 bench/policy_on_mujoco.py --run {args.run}"
           + (f" --checkpoint {args.checkpoint}" if args.checkpoint else "")
-          + f" --episodes {args.episodes} --piper {args.piper}")
+          + f" --episodes {args.episodes} --piper {args.piper}"
+          + (" --zero-blocked-fingers" if args.zero_blocked_fingers else ""))
     print(f"{'task':22s} {'episodes':>8s} {'MuJoCo':>8s} {'piper':>8s} {'both':>6s} {'only MJ':>8s} {'only piper':>10s}")
     n = args.episodes
     print(f"{task:22s} {n:8d} {s_mj.mean():8.3f} {s_pe.mean():8.3f} {(s_mj & s_pe).mean():6.3f} "
@@ -101,8 +115,8 @@ def main():
     for name, d in (("MuJoCo", d_mj), ("piper", d_pe)):
         q = np.percentile(d * 1000, [10, 50, 90])
         print(f"  final distance on {name} (mm): median {q[1]:.1f}, 10-90 % {q[0]:.1f}-{q[2]:.1f}")
-    print(f"  solved on MuJoCo, not in piper (seeds): {list(np.flatnonzero(s_mj & ~s_pe))}")
-    print(f"  solved in piper, not on MuJoCo (seeds): {list(np.flatnonzero(~s_mj & s_pe))}")
+    print(f"  solved on MuJoCo, not in piper (seeds): {[int(k) for k in np.flatnonzero(s_mj & ~s_pe)]}")
+    print(f"  solved in piper, not on MuJoCo (seeds): {[int(k) for k in np.flatnonzero(~s_mj & s_pe)]}")
 
 
 if __name__ == "__main__":
