@@ -243,3 +243,114 @@ fn object_tasks_record_the_object() {
     assert!((z0 - 0.425).abs() < 0.01, "object z {z0}");
     assert!(steps.iter().all(|f| finite3(&f["object"])));
 }
+
+/// A line-oriented child process (`piper env` or `piper act`).
+struct Server {
+    child: std::process::Child,
+    out: std::io::BufReader<std::process::ChildStdout>,
+}
+
+impl Server {
+    fn start(args: &[&str]) -> Server {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_piper"))
+            .args(args)
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("start piper");
+        let out = std::io::BufReader::new(child.stdout.take().expect("stdout"));
+        Server { child, out }
+    }
+
+    fn ask(&mut self, request: &serde_json::Value) -> serde_json::Value {
+        use std::io::{BufRead, Write};
+        let stdin = self.child.stdin.as_mut().expect("stdin");
+        writeln!(stdin, "{request}").expect("write a request");
+        stdin.flush().expect("flush");
+        let mut line = String::new();
+        self.out.read_line(&mut line).expect("read a reply");
+        serde_json::from_str(&line).unwrap_or_else(|e| panic!("{e}: {line}"))
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// The observation dict of a `piper env` reply, as `piper act` takes it.
+fn obs_request(reply: &serde_json::Value) -> serde_json::Value {
+    serde_json::json!({
+        "observation": reply["observation"],
+        "achieved_goal": reply["achieved_goal"],
+        "desired_goal": reply["desired_goal"],
+    })
+}
+
+#[test]
+fn act_takes_the_actions_eval_took() {
+    let (_, rec) = recording();
+    let episode = &rec["episodes"][0];
+    let seed: u64 = episode["seed"]
+        .as_str()
+        .and_then(|s| s.parse().ok())
+        .expect("the episode's seed");
+    let mut env = Server::start(&["env", "--task", "FetchReach-v4"]);
+    let mut act = Server::start(&["act", "--run", &s(run_dir())]);
+    let mut reply = env.ask(&serde_json::json!({"cmd": "reset", "seed": seed}));
+    for (t, frame) in episode["steps"]
+        .as_array()
+        .expect("steps")
+        .iter()
+        .enumerate()
+    {
+        let action = act.ask(&obs_request(&reply))["action"].clone();
+        let ours = action.as_array().expect("an action");
+        let recorded = frame["action"].as_array().expect("the recorded action");
+        assert_eq!(ours.len(), recorded.len());
+        for (a, b) in ours.iter().zip(recorded) {
+            let (a, b) = (a.as_f64().expect("f64"), b.as_f64().expect("f64"));
+            assert!(
+                (a - b).abs() <= 1e-6,
+                "step {t}: {action} against {recorded:?}"
+            );
+        }
+        reply = env.ask(&serde_json::json!({"cmd": "step", "action": action}));
+    }
+}
+
+#[test]
+fn act_answers_bad_requests_with_errors_naming_them_and_keeps_serving() {
+    let mut act = Server::start(&["act", "--run", &s(run_dir())]);
+    let short = act.ask(&serde_json::json!({
+        "observation": [0.0, 0.0, 0.0],
+        "achieved_goal": [0.0, 0.0, 0.0],
+        "desired_goal": [0.0, 0.0, 0.0],
+    }));
+    let e = short["error"].as_str().expect("an error");
+    assert!(
+        e.contains("observation has 3 values") && e.contains("10"),
+        "{e}"
+    );
+    let extra = act.ask(&serde_json::json!({
+        "observation": vec![0.0; 10],
+        "achieved_goal": [0.0, 0.0, 0.0],
+        "desired_goal": [0.0, 0.0, 0.0],
+        "info": {},
+    }));
+    let e = extra["error"].as_str().expect("an error");
+    assert!(e.contains("unknown field `info`"), "{e}");
+    let fine = act.ask(&serde_json::json!({
+        "observation": [1.34, 0.75, 0.53, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        "achieved_goal": [1.34, 0.75, 0.53],
+        "desired_goal": [1.4, 0.7, 0.6],
+    }));
+    let a = fine["action"]
+        .as_array()
+        .expect("an action after the errors");
+    assert_eq!(a.len(), 4);
+    assert!(a.iter().all(|v| v.as_f64().is_some_and(|x| x.abs() <= 1.0)));
+}
