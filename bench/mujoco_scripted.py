@@ -238,25 +238,22 @@ class MujocoEnv:
         return o["observation"].copy(), o["desired_goal"].copy(), o["achieved_goal"].copy()
 
 
-class PiperEnv:
-    def __init__(self, path, task):
-        self.p = subprocess.Popen([path, "env", "--task", task], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+class JsonLines:
+    """A `piper` subcommand that answers one JSON line per request line (`piper env`, `piper act`)."""
 
-    def _req(self, r):
+    def __init__(self, cmd):
+        self.name = " ".join(os.path.basename(c) for c in cmd[:2])
+        self.p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+    def request(self, r):
         self.p.stdin.write(json.dumps(r) + "\n"); self.p.stdin.flush()
         line = self.p.stdout.readline()
         if not line:
-            raise RuntimeError("piper env closed its output")
+            raise RuntimeError(f"{self.name} closed its output")
         o = json.loads(line)
         if "error" in o:
-            raise RuntimeError(o["error"])
-        return np.array(o["observation"]), np.array(o["desired_goal"]), np.array(o["achieved_goal"])
-
-    def reset(self, seed, goal, obj):
-        return self._req({"cmd": "reset", "seed": int(seed), "goal": [float(x) for x in goal], "object": [float(x) for x in obj]})
-
-    def step(self, a):
-        return self._req({"cmd": "step", "action": [float(x) for x in np.round(a, 4)]})
+            raise RuntimeError(f"{self.name}: {o['error']}")
+        return o
 
     def close(self):
         try:
@@ -264,6 +261,21 @@ class PiperEnv:
         except BrokenPipeError:
             pass
         self.p.wait(timeout=30)
+
+
+class PiperEnv(JsonLines):
+    def __init__(self, path, task):
+        super().__init__([path, "env", "--task", task])
+
+    def _req(self, r):
+        o = self.request(r)
+        return np.array(o["observation"]), np.array(o["desired_goal"]), np.array(o["achieved_goal"])
+
+    def reset(self, seed, goal, obj):
+        return self._req({"cmd": "reset", "seed": int(seed), "goal": [float(x) for x in goal], "object": [float(x) for x in obj]})
+
+    def step(self, a):
+        return self._req({"cmd": "step", "action": [float(x) for x in np.round(a, 4)]})
 
 
 def run(env, ctrl, seed, goal, obj):

@@ -24,39 +24,23 @@ Protocol (as bench/mujoco_scripted.py)
 Usage (repo root; pip install mujoco==3.11.0 gymnasium-robotics==1.4.2 numpy):
   python3 bench/policy_on_mujoco.py --run RUN_DIR [--checkpoint DIR] [--episodes 100] [--piper target/release/piper] [--zero-blocked-fingers]
 """
-import argparse, json, os, subprocess, sys
+import argparse, os, sys
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from mujoco_scripted import STEPS, MujocoEnv, PiperEnv  # noqa: E402
+from mujoco_scripted import STEPS, JsonLines, MujocoEnv, PiperEnv  # noqa: E402
 
 
-class PolicyServer:
+class PolicyServer(JsonLines):
     """`piper act`: observation dict in, deterministic action out."""
 
     def __init__(self, path, run, checkpoint=None):
-        cmd = [path, "act", "--run", run] + (["--checkpoint", checkpoint] if checkpoint else [])
-        self.p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        super().__init__([path, "act", "--run", run] + (["--checkpoint", checkpoint] if checkpoint else []))
 
     def __call__(self, o, ag, g):
-        req = {"observation": [float(x) for x in o], "achieved_goal": [float(x) for x in ag],
-               "desired_goal": [float(x) for x in g]}
-        self.p.stdin.write(json.dumps(req) + "\n"); self.p.stdin.flush()
-        line = self.p.stdout.readline()
-        if not line:
-            raise RuntimeError("piper act closed its output")
-        r = json.loads(line)
-        if "error" in r:
-            raise RuntimeError(r["error"])
-        return np.array(r["action"])
-
-    def close(self):
-        try:
-            self.p.stdin.write(json.dumps({"cmd": "close"}) + "\n"); self.p.stdin.close()
-        except BrokenPipeError:
-            pass
-        self.p.wait(timeout=30)
+        return np.array(self.request({"observation": [float(x) for x in o], "achieved_goal": [float(x) for x in ag],
+                                      "desired_goal": [float(x) for x in g]})["action"])
 
 
 def finger_inputs(obs_dim):
