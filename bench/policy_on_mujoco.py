@@ -21,10 +21,14 @@ Protocol (as bench/mujoco_scripted.py)
   [3:5] and [8:10] on Reach) on both simulators. MuJoCo's blocked fingers report ~1e-3 there,
   ours exactly 0.
 
+- `--write-fixture FILE`: also writes the MuJoCo side (per episode: seed, goal, object, final
+  distance, success) as JSON, for a test that replays the policy here without MuJoCo
+  (`deploy/tests/policy_transfer.rs`).
+
 Usage (repo root; pip install mujoco==3.11.0 gymnasium-robotics==1.4.2 numpy):
   python3 bench/policy_on_mujoco.py --run RUN_DIR [--checkpoint DIR] [--episodes 100] [--piper target/release/piper] [--zero-blocked-fingers]
 """
-import argparse, os, sys
+import argparse, json, os, sys
 
 import numpy as np
 
@@ -74,18 +78,31 @@ def main():
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--piper", default="target/release/piper")
     ap.add_argument("--zero-blocked-fingers", action="store_true")
+    ap.add_argument("--write-fixture")
     args = ap.parse_args()
     task = task_of(args.run)
     mj, pe = MujocoEnv(task), PiperEnv(args.piper, task)
     policy = PolicyServer(args.piper, args.run, args.checkpoint)
-    d_mj, d_pe = [], []
+    d_mj, d_pe, starts = [], [], []
     try:
         for seed in range(args.episodes):
             goal, obj = mj.sample(seed)
+            starts.append((seed, [float(x) for x in goal], [float(x) for x in obj]))
             d_mj.append(episode(mj, policy, seed, goal, obj, args.zero_blocked_fingers))
             d_pe.append(episode(pe, policy, seed, goal, obj, args.zero_blocked_fingers))
     finally:
         policy.close(); pe.close()
+    command = ("python3 bench/policy_on_mujoco.py --run " + args.run
+               + (f" --checkpoint {args.checkpoint}" if args.checkpoint else "")
+               + f" --episodes {args.episodes}" + (" --zero-blocked-fingers" if args.zero_blocked_fingers else ""))
+    if args.write_fixture:
+        import datetime, mujoco
+        with open(args.write_fixture, "w") as f:
+            json.dump({"generated_by": command, "date": datetime.date.today().isoformat(),
+                       "mujoco": mujoco.__version__, "task": task, "steps": STEPS,
+                       "episodes": [{"seed": k, "goal": g, "object": o, "final_distance": d,
+                                     "success": bool(d < 0.05)}
+                                    for (k, g, o), d in zip(starts, d_mj)]}, f, indent=1)
     d_mj, d_pe = np.array(d_mj), np.array(d_pe)
     s_mj, s_pe = d_mj < 0.05, d_pe < 0.05
     print(f"# python3 bench/policy_on_mujoco.py --run {args.run}"

@@ -2,6 +2,9 @@
 //! evaluation with `--record`, clear errors for bad paths, and the
 //! self-contained page of the recording.
 
+mod common;
+
+use common::{Server, obs_request};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -242,52 +245,6 @@ fn object_tasks_record_the_object() {
     let z0 = ep["initial"]["object"][2].as_f64().expect("object z");
     assert!((z0 - 0.425).abs() < 0.01, "object z {z0}");
     assert!(steps.iter().all(|f| finite3(&f["object"])));
-}
-
-/// A line-oriented child process (`piper env` or `piper act`).
-struct Server {
-    child: std::process::Child,
-    out: std::io::BufReader<std::process::ChildStdout>,
-}
-
-impl Server {
-    fn start(args: &[&str]) -> Server {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_piper"))
-            .args(args)
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .expect("start piper");
-        let out = std::io::BufReader::new(child.stdout.take().expect("stdout"));
-        Server { child, out }
-    }
-
-    fn ask(&mut self, request: &serde_json::Value) -> serde_json::Value {
-        use std::io::{BufRead, Write};
-        let stdin = self.child.stdin.as_mut().expect("stdin");
-        writeln!(stdin, "{request}").expect("write a request");
-        stdin.flush().expect("flush");
-        let mut line = String::new();
-        self.out.read_line(&mut line).expect("read a reply");
-        serde_json::from_str(&line).unwrap_or_else(|e| panic!("{e}: {line}"))
-    }
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// The observation dict of a `piper env` reply, as `piper act` takes it.
-fn obs_request(reply: &serde_json::Value) -> serde_json::Value {
-    serde_json::json!({
-        "observation": reply["observation"],
-        "achieved_goal": reply["achieved_goal"],
-        "desired_goal": reply["desired_goal"],
-    })
 }
 
 #[test]
