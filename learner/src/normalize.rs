@@ -9,10 +9,10 @@
 //! σ² only decays as the prior count over the samples (1e-4/n), any
 //! deviation at deployment saturates at ±c. Measured (`python3
 //! bench/policy_on_mujoco.py`, README "A policy trained here, on MuJoCo"):
-//! FetchPush policies trained here (0.83–0.94 on 50 paired episodes here)
-//! reached 0.10–0.18 on Gymnasium-Robotics' MuJoCo env, whose blocked
+//! three FetchPush policies trained here (0.82–0.91 on 100 paired episodes
+//! here) reached 0.18–0.40 on Gymnasium-Robotics' MuJoCo env, whose blocked
 //! fingers report positions and velocities of ~10⁻³ where ours report
-//! exactly 0, and 0.88–0.97 with those four inputs zeroed. On data whose
+//! exactly 0, and 0.87–0.93 with those four inputs zeroed. On data whose
 //! constant dimensions are exactly 0 (the blocked fingers) training is
 //! unchanged: `(0 − 0)·s` is 0 with either scale.
 
@@ -139,10 +139,9 @@ impl RunningNorm {
     /// Normalises rows in place.
     pub fn normalize(&self, rows: &mut [f32]) {
         let d = self.dim();
-        let scale: Vec<f64> = (0..d).map(|k| self.scale(k)).collect();
         for (i, x) in rows.iter_mut().enumerate() {
             let k = i % d;
-            let z = if scale[k] == 0.0 {
+            let z = if self.is_constant(k) {
                 0.0
             } else {
                 (f64::from(*x) - self.mean[k]) / (self.var[k] + self.epsilon).sqrt()
