@@ -72,8 +72,9 @@ target/release/piper plot \
   --out docs/results/energy/push-crossq-energy-ablation
 target/release/piper plot \
   --title "FetchPush-v4, CrossQ+HER (reduced), no demonstrations: env physics revisions 1, 3, 4 and 5" \
-  --subtitle "100 eval episodes / 20k; rev 1 346fe4b, rev 3 61cee5d (soft contact), rev 4 d5b3bbf, 8280800 (Coriolis), rev 5 704c17d (weld)" \
+  --subtitle "100 eval episodes / 20k; rev 1 346fe4b, rev 3 61cee5d (soft contact), rev 4 d5b3bbf, 8280800 (Coriolis), rev 5 704c17d, 1c0ff1f (weld)" \
   --series "rev 5, seed 42=docs/results/energy/FetchPush-v4-crossq-r5-42.metrics.csv" \
+  --series "rev 5, seed 43=docs/results/energy/FetchPush-v4-crossq-r5-43.metrics.csv" \
   --series "rev 3, seed 42=docs/results/energy/FetchPush-v4-crossq-soft-42.metrics.csv" \
   --series "rev 3, seed 43=docs/results/energy/FetchPush-v4-crossq-soft-43.metrics.csv" \
   --series "rev 4, seed 42=docs/results/energy/FetchPush-v4-crossq-r4-42.metrics.csv" \
