@@ -56,7 +56,7 @@ target/release/piper plot \
   --series "rev 3, seed 42, n_step 3 (b387935, 2026-12-25)=docs/results/energy/FetchSlide-v4-crossq-nstep3-42.metrics.csv" \
   --series "rev 4, seed 42=docs/results/energy/FetchSlide-v4-crossq-r4-42.metrics.csv" \
   --series "rev 5, seed 42=docs/results/energy/FetchSlide-v4-crossq-r5-42.metrics.csv" \
-  --series "rev 5, seed 42, critics [512, 512] (partial)=docs/results/energy/FetchSlide-v4-crossq-r5-wide-42.partial.metrics.csv" \
+  --series "rev 5, seed 42, critics [512, 512]=docs/results/energy/FetchSlide-v4-crossq-r5-wide-42.metrics.csv" \
   --out docs/results/energy/slide-pyramid
 target/release/piper plot \
   --title "FetchPush-v4, CrossQ+HER, no demonstrations, seed 42: the paper's physics" \
