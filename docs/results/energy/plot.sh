@@ -56,8 +56,13 @@ target/release/piper plot \
   --series "rev 3, seed 42, n_step 3 (b387935, 2026-12-25)=docs/results/energy/FetchSlide-v4-crossq-nstep3-42.metrics.csv" \
   --series "rev 4, seed 42=docs/results/energy/FetchSlide-v4-crossq-r4-42.metrics.csv" \
   --series "rev 5, seed 42=docs/results/energy/FetchSlide-v4-crossq-r5-42.metrics.csv" \
-  --series "rev 5, seed 42, critics [512, 512]=docs/results/energy/FetchSlide-v4-crossq-r5-wide-42.metrics.csv" \
   --out docs/results/energy/slide-pyramid
+target/release/piper plot \
+  --title "FetchSlide-v4, CrossQ+HER, no demos, seed 42, physics revision 5: critic width" \
+  --subtitle "100 eval episodes / 20k steps; the reduced preset (critics [256, 256]) and slide_crossq_wide.toml ([512, 512]); 704c17d; 2026-12-25" \
+  --series "reduced preset, critics [256, 256]=docs/results/energy/FetchSlide-v4-crossq-r5-42.metrics.csv" \
+  --series "critics [512, 512]=docs/results/energy/FetchSlide-v4-crossq-r5-wide-42.metrics.csv" \
+  --out docs/results/energy/slide-wide-critics
 target/release/piper plot \
   --title "FetchPush-v4, CrossQ+HER, no demonstrations, seed 42: the paper's physics" \
   --subtitle "crossq-reduced (goal error); paper: 0.1 kg, mu 0.5; Gymnasium: 2 kg, mu 1; 100 eval episodes / 20k steps; 2026-12-24" \
