@@ -92,7 +92,7 @@ def main():
             d_pe.append(episode(pe, policy, seed, goal, obj, args.zero_blocked_fingers))
     finally:
         policy.close(); pe.close()
-    command = ("python3 bench/policy_on_mujoco.py --run " + args.run
+    command = (f"python3 bench/policy_on_mujoco.py --run {args.run}"
                + (f" --checkpoint {args.checkpoint}" if args.checkpoint else "")
                + f" --episodes {args.episodes}" + (" --zero-blocked-fingers" if args.zero_blocked_fingers else ""))
     if args.write_fixture:
@@ -105,10 +105,7 @@ def main():
                                     for (k, g, o), d in zip(starts, d_mj)]}, f, indent=1)
     d_mj, d_pe = np.array(d_mj), np.array(d_pe)
     s_mj, s_pe = d_mj < 0.05, d_pe < 0.05
-    print(f"# python3 bench/policy_on_mujoco.py --run {args.run}"
-          + (f" --checkpoint {args.checkpoint}" if args.checkpoint else "")
-          + f" --episodes {args.episodes} --piper {args.piper}"
-          + (" --zero-blocked-fingers" if args.zero_blocked_fingers else ""))
+    print(f"# {command} --piper {args.piper}")
     print(f"{'task':22s} {'episodes':>8s} {'MuJoCo':>8s} {'piper':>8s} {'both':>6s} {'only MJ':>8s} {'only piper':>10s}")
     n = args.episodes
     print(f"{task:22s} {n:8d} {s_mj.mean():8.3f} {s_pe.mean():8.3f} {(s_mj & s_pe).mean():6.3f} "

@@ -18,7 +18,8 @@ use crate::env::fetch::{EnvConfig, EnvError, FetchEnv, Observation, ResetOverrid
 use crate::env::reward::goal_distance;
 use crate::env::vec_env::episode_seed;
 use crate::worker::WorkerError;
-use piper_protocol::policy::{Policy, policy_input};
+use piper_protocol::policy::{Policy, PolicyError, policy_input};
+use piper_protocol::transition::GOAL;
 use serde::{Deserialize, Serialize};
 
 /// Episode seeds of evaluation episode k: `episode_seed(EVAL_SEED, 0, k)`.
@@ -138,6 +139,42 @@ pub trait EvalObserver {
 /// The observer that observes nothing.
 impl EvalObserver for () {}
 
+/// The buffers of [`deterministic_action`], reused from step to step.
+#[derive(Debug, Default)]
+pub struct ActScratch {
+    obs: Vec<f32>,
+    input: Vec<f32>,
+    action: Vec<f32>,
+}
+
+/// The action the evaluation takes: `policy`'s mean action for the
+/// observation dict (`observation`, `achieved_goal`, `desired_goal`),
+/// clipped to [−1, 1], written into `action` (the policy's action width).
+pub fn deterministic_action(
+    policy: &mut Policy,
+    observation: &[f64],
+    achieved_goal: &[f64; GOAL],
+    desired_goal: &[f64; GOAL],
+    scratch: &mut ActScratch,
+    action: &mut [f64],
+) -> Result<(), PolicyError> {
+    scratch.obs.clear();
+    scratch.obs.extend(observation.iter().map(|&v| v as f32));
+    policy_input(
+        &scratch.obs,
+        &achieved_goal.map(|v| v as f32),
+        &desired_goal.map(|v| v as f32),
+        policy.spec().goal_error,
+        &mut scratch.input,
+    );
+    scratch.action.resize(action.len(), 0.0);
+    policy.deterministic(&scratch.input, &mut scratch.action)?;
+    for (d, s) in action.iter_mut().zip(&scratch.action) {
+        *d = f64::from(*s).clamp(-1.0, 1.0);
+    }
+    Ok(())
+}
+
 /// Runs `episodes` deterministic episodes of `policy` on `env`, on the
 /// training's evaluation seeds ([`EVAL_SEED`]).
 pub fn evaluate(
@@ -157,9 +194,8 @@ pub fn evaluate_observed(
     seed: u64,
     observer: &mut dyn EvalObserver,
 ) -> Result<EvalResult, WorkerError> {
-    let a = env.action_dim();
-    let (mut obs32, mut input, mut act32) = (Vec::new(), Vec::new(), vec![0.0f32; a]);
-    let mut action = vec![0.0f64; a];
+    let mut scratch = ActScratch::default();
+    let mut action = vec![0.0f64; env.action_dim()];
     let dt = env.params().dt();
     let mut r = EvalResult {
         episodes,
@@ -171,19 +207,14 @@ pub fn evaluate_observed(
         observer.reset(k, ep_seed, env, &obs);
         let mut motion = Motion::new(grip_position(&obs));
         loop {
-            obs32.clear();
-            obs32.extend(obs.observation.iter().map(|&v| v as f32));
-            policy_input(
-                &obs32,
-                &obs.achieved_goal.map(|v| v as f32),
-                &obs.desired_goal.map(|v| v as f32),
-                policy.spec().goal_error,
-                &mut input,
-            );
-            policy.deterministic(&input, &mut act32)?;
-            for (d, s) in action.iter_mut().zip(&act32) {
-                *d = f64::from(*s).clamp(-1.0, 1.0);
-            }
+            deterministic_action(
+                policy,
+                &obs.observation,
+                &obs.achieved_goal,
+                &obs.desired_goal,
+                &mut scratch,
+                &mut action,
+            )?;
             let out = match env.step(&action) {
                 Ok(out) => out,
                 Err(EnvError::Diverged(why)) => {

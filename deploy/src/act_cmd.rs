@@ -13,7 +13,8 @@
 
 use crate::eval_cmd::{LoadedPolicy, load_policy};
 use anyhow::{Context, Result};
-use piper_protocol::policy::{Policy, policy_input};
+use piper_actor::eval::{ActScratch, deterministic_action};
+use piper_protocol::policy::Policy;
 use piper_protocol::transition::GOAL;
 use serde::Deserialize;
 use std::io::{BufRead, Write};
@@ -40,12 +41,12 @@ struct ObsRequest {
     desired_goal: [f64; GOAL],
 }
 
-/// The policy and its input buffers.
+/// The policy and its buffers.
 struct Actor {
     policy: Policy,
     obs_dim: usize,
-    input: Vec<f32>,
-    action: Vec<f32>,
+    scratch: ActScratch,
+    action: Vec<f64>,
 }
 
 impl Actor {
@@ -56,14 +57,14 @@ impl Actor {
         Actor {
             policy,
             obs_dim,
-            input: Vec::new(),
+            scratch: ActScratch::default(),
             action: vec![0.0; action_dim],
         }
     }
 
-    /// The deterministic action for `req`, or why `req` is not an observation
-    /// of this policy's task.
-    fn act(&mut self, req: &ObsRequest) -> Result<Vec<f64>, String> {
+    /// The deterministic action for `req` (as the evaluation takes it), or
+    /// why `req` is not an observation of this policy's task.
+    fn act(&mut self, req: &ObsRequest) -> Result<&[f64], String> {
         if req.observation.len() != self.obs_dim {
             return Err(format!(
                 "observation has {} values, the policy's task has {}",
@@ -81,22 +82,16 @@ impl Actor {
                 return Err(format!("{name}[{i}] is not finite"));
             }
         }
-        let obs: Vec<f32> = req.observation.iter().map(|&v| v as f32).collect();
-        policy_input(
-            &obs,
-            &req.achieved_goal.map(|v| v as f32),
-            &req.desired_goal.map(|v| v as f32),
-            self.policy.spec().goal_error,
-            &mut self.input,
-        );
-        self.policy
-            .deterministic(&self.input, &mut self.action)
-            .map_err(|e| e.to_string())?;
-        Ok(self
-            .action
-            .iter()
-            .map(|&a| f64::from(a).clamp(-1.0, 1.0))
-            .collect())
+        deterministic_action(
+            &mut self.policy,
+            &req.observation,
+            &req.achieved_goal,
+            &req.desired_goal,
+            &mut self.scratch,
+            &mut self.action,
+        )
+        .map_err(|e| e.to_string())?;
+        Ok(&self.action)
     }
 }
 
