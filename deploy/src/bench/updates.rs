@@ -25,9 +25,16 @@ use std::time::Instant;
 pub struct UpdatesArgs {
     /// Configurations: sac64 (FetchReach, [64,64], batch 256), sac256
     /// ([256,256], batch 256), tqc (FetchPush zoo: [512,512,512], batch 2048,
-    /// 2 critics x 25 quantiles), td3_64, tqc_reduced, sac_reduced and crossq_reduced (the FetchPush `reduced` presets of TQC, SAC and CrossQ, whole).
+    /// 2 critics x 25 quantiles), td3_64, tqc_reduced, sac_reduced and
+    /// crossq_reduced (the `reduced` presets of TQC, SAC and CrossQ for
+    /// `--task`, whole).
     #[arg(long, value_delimiter = ',', default_value = "sac64,sac256,tqc")]
     configs: Vec<String>,
+    /// The task whose `reduced` presets the `*_reduced` configurations are:
+    /// FetchPush-v4, FetchSlide-v4 or FetchPickAndPlace-v4 (the same
+    /// observation and action sizes; the presets differ).
+    #[arg(long, default_value = "FetchPush-v4")]
+    task: String,
     /// Timed updates per repeat (default: 300, 30 for tqc).
     #[arg(long)]
     updates: Option<usize>,
@@ -60,10 +67,13 @@ fn physics_config(set: Option<&str>) -> Result<PhysicsConfig> {
 #[derive(Serialize)]
 struct Row {
     config: String,
+    /// The task of a `*_reduced` configuration's preset (else the task whose sizes it takes).
+    task: String,
     physics: bool,
     threads: usize,
     algo: String,
     hidden: Vec<usize>,
+    critic_hidden: Vec<usize>,
     batch: usize,
     input_dim: usize,
     ms_per_update: Vec<f64>,
@@ -78,7 +88,9 @@ struct Row {
     load_after: [f64; 3],
 }
 
-fn setup(name: &str) -> Result<(TrainConfig, EnvDims)> {
+/// The configuration `name` (see [`UpdatesArgs::configs`]), the `*_reduced`
+/// ones from `task`'s presets, with its task set.
+fn setup(name: &str, task: &str) -> Result<(TrainConfig, EnvDims)> {
     let reach = EnvDims {
         obs_dim: 10,
         action_dim: 4,
@@ -89,12 +101,22 @@ fn setup(name: &str) -> Result<(TrainConfig, EnvDims)> {
         obs_dim: 25,
         ..reach
     };
-    // The `*_reduced` configurations are the FetchPush `reduced` presets as
+    // The `*_reduced` configurations are `task`'s `reduced` presets as
     // `piper train --preset reduced` runs them (networks, batch, replay,
     // CrossQ's goal-error inputs); the others set widths and batch alone.
     let reduced = |algo: Algo| -> Result<(TrainConfig, EnvDims)> {
-        let mut cfg = crate::train::preset::resolve("FetchPush-v4", algo, "reduced")?;
+        if !matches!(
+            task,
+            "FetchPush-v4" | "FetchSlide-v4" | "FetchPickAndPlace-v4"
+        ) {
+            bail!(
+                "--task {task}: the reduced configurations are those of FetchPush-v4, \
+                 FetchSlide-v4 or FetchPickAndPlace-v4"
+            );
+        }
+        let mut cfg = crate::train::preset::resolve(task, algo, "reduced")?;
         cfg.run.algo = algo;
+        cfg.run.task = task.into();
         Ok((cfg, push))
     };
     let sized = |algo: Algo, hidden: Vec<usize>, batch: usize, dims: EnvDims| {
@@ -103,6 +125,12 @@ fn setup(name: &str) -> Result<(TrainConfig, EnvDims)> {
         cfg.net.actor_hidden = hidden.clone();
         cfg.net.critic_hidden = hidden;
         cfg.off_policy.batch_size = batch;
+        cfg.run.task = if dims.obs_dim == reach.obs_dim {
+            "FetchReach-v4"
+        } else {
+            "FetchPush-v4"
+        }
+        .into();
         (cfg, dims)
     };
     let (mut cfg, dims) = match name {
@@ -200,16 +228,17 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
     let threads = piper_learner::threads::init(a.threads);
     if !a.json {
         println!(
-            "piper bench updates: ms per update (replay sample + HER + upload + update), {threads} thread(s)"
+            "piper bench updates: ms per update (replay sample + HER + upload + update), {threads} thread(s), *_reduced: {}",
+            a.task
         );
         println!(
-            "{:<12} {:>16} {:>6} {:>10} {:>8} {:>10} {:>9} {:>10}",
+            "{:<12} {:>22} {:>6} {:>10} {:>8} {:>10} {:>9} {:>10}",
             "config", "hidden", "batch", "median ms", "cpu ms", "updates/s", "batch ms", "load"
         );
     }
     let physics = physics_config(a.physics_set.as_deref())?;
     for name in &a.configs {
-        let (mut cfg, dims) = setup(name)?;
+        let (mut cfg, dims) = setup(name, &a.task)?;
         cfg.physics = physics.clone();
         let variants: Vec<bool> = if a.physics || a.physics_set.is_some() {
             vec![false, true]
@@ -220,12 +249,6 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
         for &phys in &variants {
             let mut c = cfg.clone();
             c.physics.enabled = phys;
-            c.run.task = if dims.obs_dim == 10 {
-                "FetchReach-v4"
-            } else {
-                "FetchPush-v4"
-            }
-            .into();
             let mut l = Learner::new(&c, dims, Box::new(sparse))?;
             let mut filler = Filler::new();
             filler.fill(&mut l, dims, 100_000)?;
@@ -273,10 +296,12 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
             }
             let row = Row {
                 config: name.clone(),
+                task: cfg.run.task.clone(),
                 physics: *phys,
                 threads,
                 algo: cfg.run.algo.to_string(),
                 hidden: cfg.net.actor_hidden.clone(),
+                critic_hidden: cfg.net.critic_hidden.clone(),
                 batch: cfg.off_policy.batch_size,
                 input_dim: piper_protocol::policy::input_dim(dims.obs_dim, cfg.net.goal_error),
                 ms_per_update: ms.clone(),
@@ -292,9 +317,13 @@ pub fn run(a: &UpdatesArgs) -> Result<()> {
                 println!("{}", serde_json::to_string(&row)?);
             } else {
                 println!(
-                    "{:<12} {:>16} {:>6} {:>10.2} {:>8.2} {:>10.1} {:>9.3} {:>4.1}->{:<4.1} {}",
+                    "{:<12} {:>22} {:>6} {:>10.2} {:>8.2} {:>10.1} {:>9.3} {:>4.1}->{:<4.1} {}",
                     format!("{}{}", row.config, if *phys { "+piper" } else { "" }),
-                    format!("{:?}", row.hidden),
+                    if row.hidden == row.critic_hidden {
+                        format!("{:?}", row.hidden)
+                    } else {
+                        format!("{:?}/{:?}", row.hidden, row.critic_hidden)
+                    },
                     row.batch,
                     row.median_ms,
                     row.median_cpu_ms,
