@@ -17,7 +17,7 @@ pub mod stats;
 
 use anyhow::{Context, Result, bail};
 use matrix::{Budget, EnvPhysics, Selection, Table, TableChoice, Variant};
-use piper_learner::config::Algo;
+use piper_learner::config::{Algo, TrainConfig};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -129,7 +129,11 @@ pub fn run(args: &Args) -> Result<()> {
     // they are, but named in the report and the log, never silently mixed in.
     let mut foreign = Vec::new();
     for ((s, run), expected) in read.iter().zip(&configs) {
-        if run.config.as_ref().is_some_and(|cfg| cfg != expected) {
+        if run
+            .config
+            .as_ref()
+            .is_some_and(|cfg| !same_experiment(cfg, expected))
+        {
             tracing::warn!(
                 run = %s.dir_name(),
                 "its configuration is not this reproduction's (another --budget or a changed preset?)"
@@ -352,9 +356,30 @@ fn episode_sources(demo_share: f32, grasped_share: f32) -> String {
     s
 }
 
+/// Whether a run's configuration is the cell's: equal except for
+/// `net.threads`, the matrix-product threads, which set how fast a run goes
+/// on its machine (two trainings side by side take one each), not what it
+/// computes: a 3000-step CrossQ FetchPush run (matrix products above the
+/// threshold) wrote the same `metrics.csv`, losses included, at 1 and 2.
+fn same_experiment(run: &TrainConfig, cell: &TrainConfig) -> bool {
+    let mut run = run.clone();
+    run.net.threads = cell.net.threads;
+    &run == cell
+}
+
 #[cfg(test)]
 mod tests {
-    use super::episode_sources;
+    use super::{TrainConfig, episode_sources, same_experiment};
+
+    #[test]
+    fn a_run_with_other_threads_is_the_cell_and_one_with_another_batch_is_not() {
+        let cell = TrainConfig::default();
+        let mut run = cell.clone();
+        run.net.threads = cell.net.threads + 1;
+        assert!(same_experiment(&run, &cell));
+        run.off_policy.batch_size += 1;
+        assert!(!same_experiment(&run, &cell));
+    }
 
     #[test]
     fn figures_name_demonstrations_and_grasped_starts() {
