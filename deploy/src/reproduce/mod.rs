@@ -109,7 +109,7 @@ pub fn run(args: &Args) -> Result<()> {
             .map(|(s, config)| runner::Job {
                 name: s.dir_name(),
                 dir: runs_dir.join(s.dir_name()),
-                config: config.clone(),
+                config: runner::with_thread_share(config, args.jobs),
             })
             .collect::<Vec<_>>();
         let exe = std::env::current_exe().context("the path of this executable")?;
@@ -361,7 +361,7 @@ fn episode_sources(demo_share: f32, grasped_share: f32) -> String {
 /// on its machine (two trainings side by side take one each), not what it
 /// computes: a 3000-step CrossQ FetchPush run (matrix products above the
 /// threshold) wrote the same `metrics.csv`, losses included, at 1 and 2.
-fn same_experiment(run: &TrainConfig, cell: &TrainConfig) -> bool {
+pub(crate) fn same_experiment(run: &TrainConfig, cell: &TrainConfig) -> bool {
     let mut run = run.clone();
     run.net.threads = cell.net.threads;
     &run == cell

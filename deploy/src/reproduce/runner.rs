@@ -30,6 +30,20 @@ pub struct Job {
     pub config: TrainConfig,
 }
 
+/// `config` as one of `jobs` trainings at once runs it: with automatic
+/// threads (`net.threads = 0`) and more than one job, each child takes its
+/// share of the cores (at least one) instead of all of them (on 2 cores, two
+/// CrossQ trainings side by side ran 1.2× faster per update with one thread
+/// each than with two; README "Learner threads").
+pub fn with_thread_share(config: &TrainConfig, jobs: usize) -> TrainConfig {
+    let mut c = config.clone();
+    if c.net.threads == 0 && jobs > 1 {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        c.net.threads = (cores / jobs).max(1);
+    }
+    c
+}
+
 /// What a job needs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Start {
@@ -48,7 +62,7 @@ fn start_of(job: &Job) -> Result<Start> {
     let text = std::fs::read_to_string(&cfg_path)
         .with_context(|| format!("read {}", cfg_path.display()))?;
     let old = TrainConfig::from_toml(&text, &cfg_path.display().to_string())?;
-    if old != job.config {
+    if !super::same_experiment(&old, &job.config) {
         bail!(
             "{} holds a run with another configuration than this reproduction's \
              (another --budget or a changed preset?): choose another --out or remove it",
@@ -311,6 +325,19 @@ fn format_duration(s: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn parallel_jobs_share_the_cores_and_explicit_threads_stay() {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let auto = TrainConfig::default();
+        assert_eq!(auto.net.threads, 0);
+        assert_eq!(with_thread_share(&auto, 1).net.threads, 0);
+        assert_eq!(with_thread_share(&auto, 2).net.threads, (cores / 2).max(1));
+        assert_eq!(with_thread_share(&auto, 64).net.threads, 1);
+        let mut three = auto.clone();
+        three.net.threads = 3;
+        assert_eq!(with_thread_share(&three, 2).net.threads, 3);
+    }
 
     fn job(dir: &Path) -> Job {
         let toml = "[run]\ntask = \"FetchReach-v4\"\nalgo = \"sac\"\nsteps = 1000\n";
