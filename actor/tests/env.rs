@@ -623,10 +623,12 @@ fn a_held_object_is_in_the_contact_torques_not_in_m() {
 /// moved more than `RELINEARISE_AFTER` from where they were evaluated.
 /// MuJoCo on the same actions (`bench/edge_reference.py`, stored in the
 /// fixture): its fastest arm joint reaches 5.5 rad/s; ours must stay below
-/// twice that. Printed, not asserted: MuJoCo's soft weld trades the
-/// gripper's orientation for reach and gets 11 cm further out.
+/// twice that. Since revision 5 our weld trades the gripper's orientation for
+/// reach as MuJoCo's soft weld does (before, ours stopped 11–18 cm short):
+/// the grip must stay within 3 cm of MuJoCo's at every step (1.5 cm at
+/// worst on 2026-12-25).
 #[test]
-fn an_episode_at_the_edge_of_the_workspace_stays_finite() {
+fn an_episode_at_the_edge_of_the_workspace_stays_finite_and_near_mujoco() {
     #[derive(serde::Deserialize)]
     struct Mujoco {
         grip: Vec<[f64; 3]>,
@@ -648,6 +650,7 @@ fn an_episode_at_the_edge_of_the_workspace_stays_finite() {
     let mut e = cartesian(&f.task);
     e.reset(f.seed, &ResetOverrides::default()).expect("reset");
     let (mut ours, mut theirs, mut reach) = (0.0f64, 0.0f64, (0.0f64, 0.0f64));
+    let mut apart = (0.0f64, 0usize);
     for (t, a) in f.actions.iter().enumerate() {
         let o = match e.step(a) {
             Ok(o) => o,
@@ -660,6 +663,13 @@ fn an_episode_at_the_edge_of_the_workspace_stays_finite() {
             "step {t:2}: grip x ours {:.3} MuJoCo {:.3} m; fastest arm joint ours {fastest:5.2} MuJoCo {:5.2} rad/s",
             grip[0], mj[0], f.mujoco.max_arm_qd[t]
         );
+        let gap = (0..3)
+            .map(|k| (grip[k] - mj[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if gap > apart.0 {
+            apart = (gap, t);
+        }
         ours = ours.max(fastest);
         theirs = theirs.max(f.mujoco.max_arm_qd[t]);
         reach = (reach.0.max(grip[0]), reach.1.max(mj[0]));
@@ -668,8 +678,18 @@ fn an_episode_at_the_edge_of_the_workspace_stays_finite() {
         "fastest arm joint: ours {ours:.2}, MuJoCo {theirs:.2} rad/s; furthest grip x: ours {:.3}, MuJoCo {:.3} m",
         reach.0, reach.1
     );
+    println!(
+        "grip apart from MuJoCo's: at most {:.4} m (step {})",
+        apart.0, apart.1
+    );
     assert!(
         ours < 2.0 * theirs,
         "an arm joint reached {ours} rad/s (MuJoCo {theirs})"
+    );
+    assert!(
+        apart.0 < 0.03,
+        "the grip was {:.4} m from MuJoCo's at step {}",
+        apart.0,
+        apart.1
     );
 }
