@@ -365,13 +365,17 @@ pub fn run(args: &Args) -> Result<()> {
         evaluate_observed(&mut env, &mut policy, args.episodes, args.seed, &mut ())
     }
     .context("evaluate")?;
+    let successes = (result.success_rate * result.episodes as f64).round() as usize;
+    let interval = crate::reproduce::stats::wilson_interval(successes, result.episodes);
     tracing::info!(
         task = %cfg.run.task,
         checkpoint = %dir.display(),
         episodes = result.episodes,
         seed = args.seed,
-        "eval: success {:.3}, d_final {:.1} mm, return {:.2}, action smoothness {:.4}, gripper jerk {:.1} m/s³, energy {:.3} J",
+        "eval: success {:.3} (95 % {:.2}–{:.2}), d_final {:.1} mm, return {:.2}, action smoothness {:.4}, gripper jerk {:.1} m/s³, energy {:.3} J",
         result.success_rate,
+        interval.map_or(f64::NAN, |i| i.0),
+        interval.map_or(f64::NAN, |i| i.1),
         result.final_distance_mm,
         result.mean_return,
         result.action_smoothness,
@@ -408,6 +412,7 @@ pub fn run(args: &Args) -> Result<()> {
         "seed": args.seed,
         "episodes": result.episodes,
         "success_rate": result.success_rate,
+        "success_interval_95": interval.map(|(lo, hi)| [lo, hi]),
         "final_distance_mm": result.final_distance_mm,
         "mean_return": result.mean_return,
         "action_smoothness": result.action_smoothness,

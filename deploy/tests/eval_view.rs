@@ -88,6 +88,11 @@ fn recording() -> &'static (PathBuf, serde_json::Value) {
         ] {
             assert!(line[k].as_f64().is_some_and(f64::is_finite), "{k}: {line}");
         }
+        // The success rate's 95 % Wilson interval holds the rate.
+        let rate = line["success_rate"].as_f64().expect("success_rate");
+        let ci = line["success_interval_95"].as_array().expect("an interval");
+        let (lo, hi) = (ci[0].as_f64().expect("lo"), ci[1].as_f64().expect("hi"));
+        assert!(0.0 <= lo && lo <= rate && rate <= hi && hi <= 1.0, "{line}");
         let text = std::fs::read_to_string(&file).expect("the recording");
         (file, serde_json::from_str(&text).expect("recording JSON"))
     })

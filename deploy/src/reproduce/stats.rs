@@ -52,6 +52,31 @@ pub fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
 }
 
+/// The standard normal quantile at (1 + [`CONFIDENCE`]) / 2 (scipy's
+/// `norm.ppf(0.975)`).
+const Z: f64 = 1.959963984540054;
+
+/// Wilson's score interval of a success rate, `successes` of `n` episodes,
+/// at [`CONFIDENCE`] (scipy's `binomtest(k, n).proportion_ci(method =
+/// "wilson")`); `None` for no episodes. What one run's evaluation can tell:
+/// 31 of 100 is 0.23–0.41.
+pub fn wilson_interval(successes: usize, n: usize) -> Option<(f64, f64)> {
+    if n == 0 {
+        return None;
+    }
+    let (k, n) = (successes.min(n) as f64, n as f64);
+    let p = k / n;
+    let z2 = Z * Z;
+    let denom = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denom;
+    let half = Z * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt() / denom;
+    // At k = 0 (k = n) the lower (upper) end is 0 (1) exactly; the
+    // formula leaves a rounding error there.
+    let lo = if k == 0.0 { 0.0 } else { centre - half };
+    let hi = if k == n { 1.0 } else { centre + half };
+    Some((lo, hi))
+}
+
 /// A seed from a name (FNV-1a), for reproducible intervals.
 pub fn seed_of(name: &str) -> u64 {
     name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
@@ -147,6 +172,27 @@ mod tests {
         assert_eq!(iqm(&[3.0]), 3.0);
         assert_eq!(std(&[1.0, 3.0]), Some(2f64.sqrt()));
         assert_eq!(quantile(&[0.0, 10.0], 0.25), 2.5);
+    }
+
+    #[test]
+    fn wilson_intervals_are_scipys() {
+        // scipy 1.x: binomtest(k, n).proportion_ci(0.95, method="wilson").
+        for (k, n, lo, hi) in [
+            (31, 100, 0.22779697212376043, 0.4062605571948941),
+            (38, 200, 0.14167171527790673, 0.25001238707599854),
+            (0, 100, 0.0, 0.03699349820698568),
+            (100, 100, 0.9630065017930143, 1.0),
+            (46, 100, 0.36560808309024106, 0.5573513967663178),
+        ] {
+            let (l, h) = wilson_interval(k, n).unwrap();
+            assert!(
+                (l - lo).abs() < 1e-12 && (h - hi).abs() < 1e-12,
+                "{k}/{n}: {l} {h}"
+            );
+        }
+        assert_eq!(wilson_interval(0, 3).unwrap().0, 0.0);
+        assert_eq!(wilson_interval(3, 3).unwrap().1, 1.0);
+        assert_eq!(wilson_interval(0, 0), None);
     }
 
     #[test]
