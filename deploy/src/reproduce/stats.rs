@@ -184,14 +184,14 @@ mod tests {
             (100, 100, 0.9630065017930143, 1.0),
             (46, 100, 0.36560808309024106, 0.5573513967663178),
         ] {
-            let (l, h) = wilson_interval(k, n).unwrap();
+            let (l, h) = wilson_interval(k, n).expect("an interval");
             assert!(
                 (l - lo).abs() < 1e-12 && (h - hi).abs() < 1e-12,
                 "{k}/{n}: {l} {h}"
             );
         }
-        assert_eq!(wilson_interval(0, 3).unwrap().0, 0.0);
-        assert_eq!(wilson_interval(3, 3).unwrap().1, 1.0);
+        assert_eq!(wilson_interval(0, 3).map(|i| i.0), Some(0.0));
+        assert_eq!(wilson_interval(3, 3).map(|i| i.1), Some(1.0));
         assert_eq!(wilson_interval(0, 0), None);
     }
 
