@@ -89,7 +89,15 @@ target/release/piper plot \
   --out docs/results/energy/push-crossq-physics
 target/release/piper plot \
   --title "FetchPickAndPlace-v4, CrossQ+HER (reduced), no demonstrations, seed 42" \
-  --subtitle "100 eval episodes / 20k steps; rev 1: 8df1b82 (2026-12-24); rev 3 (MuJoCo's soft robot-object contact): 61cee5d (2026-12-24/25)" \
+  --subtitle "100 eval episodes / 20k steps; rev 1: 8df1b82 (2026-12-24); rev 3: 61cee5d (2026-12-24/25); rev 5: 6e76f60 (2026-12-25)" \
   --series "rev 1=docs/results/energy/FetchPickAndPlace-v4-crossq-goalerr-42.metrics.csv" \
   --series "rev 3=docs/results/energy/FetchPickAndPlace-v4-crossq-soft-42.metrics.csv" \
+  --series "rev 5=docs/results/energy/FetchPickAndPlace-v4-crossq-r5-42.metrics.csv" \
   --out docs/results/energy/pick-crossq-physics
+target/release/piper plot \
+  --title "FetchPush-v4, TQC+HER, no demonstrations: the recipe beside the old reduced preset" \
+  --subtitle "recipe (8550d39's preset, rev 5, 2026-12-25, 100 eval eps.) vs batch 1024, UTD 1/8 (2026-12-17 env, 50 eval eps.)" \
+  --series "TQC recipe, seed 42=docs/results/energy/FetchPush-v4-tqc-recipe-42.metrics.csv" \
+  --series "TQC old reduced preset, seed 42=docs/results/FetchPush-v4-tqc-weld-nodemo-42.metrics.csv" \
+  --series "CrossQ reduced, seed 42 (rev 5)=docs/results/energy/FetchPush-v4-crossq-r5-42.metrics.csv" \
+  --out docs/results/energy/push-tqc-recipe
