@@ -65,9 +65,11 @@ target/release/piper plot \
   --out docs/results/energy/slide-wide-critics
 target/release/piper plot \
   --title "FetchPush-v4, CrossQ+HER, no demonstrations, seed 42: the paper's physics" \
-  --subtitle "crossq-reduced (goal error); paper: 0.1 kg, mu 0.5; Gymnasium: 2 kg, mu 1; 100 eval episodes / 20k steps; 2026-12-24" \
-  --series "paper physics=docs/results/energy/FetchPush-v4-crossq-goalerr-paper-42.metrics.csv" \
-  --series "Gymnasium physics=docs/results/energy/FetchPush-v4-crossq-goalerr-42.metrics.csv" \
+  --subtitle "crossq-reduced (goal error); paper: 0.1 kg, mu 0.5; Gymnasium: 2 kg, mu 1; 100 eval eps / 20k; rev 1 2026-12-24; rev 5 2026-12-25, paper 8550d39, Gymnasium 704c17d" \
+  --series "paper physics, rev 5=docs/results/energy/FetchPush-v4-crossq-r5-paper-42.metrics.csv" \
+  --series "Gymnasium physics, rev 5=docs/results/energy/FetchPush-v4-crossq-r5-42.metrics.csv" \
+  --series "paper physics, rev 1=docs/results/energy/FetchPush-v4-crossq-goalerr-paper-42.metrics.csv" \
+  --series "Gymnasium physics, rev 1=docs/results/energy/FetchPush-v4-crossq-goalerr-42.metrics.csv" \
   --out docs/results/energy/push-crossq-paper-physics
 target/release/piper plot \
   --title "FetchPush-v4, CrossQ+HER, no demonstrations, seed 42: energy prioritisation" \
