@@ -100,6 +100,7 @@ target/release/piper plot \
   --title "FetchPush-v4, TQC+HER, no demonstrations: the recipe beside the old reduced preset" \
   --subtitle "recipe (8550d39's preset, rev 5, 2026-12-25, 100 eval eps.) vs batch 1024, UTD 1/8 (2026-12-17 env, 50 eval eps.)" \
   --series "TQC recipe, seed 42=docs/results/energy/FetchPush-v4-tqc-recipe-42.metrics.csv" \
+  --series "TQC recipe, seed 43=docs/results/energy/FetchPush-v4-tqc-recipe-43.metrics.csv" \
   --series "TQC old reduced preset, seed 42=docs/results/FetchPush-v4-tqc-weld-nodemo-42.metrics.csv" \
   --series "CrossQ reduced, seed 42 (rev 5)=docs/results/energy/FetchPush-v4-crossq-r5-42.metrics.csv" \
   --out docs/results/energy/push-tqc-recipe
