@@ -12,6 +12,7 @@
 
 use super::load_average;
 use anyhow::{Result, anyhow, bail};
+use piper_actor::env::task::TaskId;
 use piper_learner::config::{Algo, TrainConfig};
 use piper_learner::learner::{EnvDims, Learner};
 use piper_learner::physics::PhysicsConfig;
@@ -31,8 +32,9 @@ pub struct UpdatesArgs {
     #[arg(long, value_delimiter = ',', default_value = "sac64,sac256,tqc")]
     configs: Vec<String>,
     /// The task whose `reduced` presets the `*_reduced` configurations are:
-    /// FetchPush-v4, FetchSlide-v4 or FetchPickAndPlace-v4 (the same
-    /// observation and action sizes; the presets differ).
+    /// a task id with an object (FetchPush-v4, FetchSlide-v4,
+    /// FetchPickAndPlace-v4: the same observation and action sizes; the
+    /// presets differ).
     #[arg(long, default_value = "FetchPush-v4")]
     task: String,
     /// Timed updates per repeat (default: 300, 30 for tqc).
@@ -105,14 +107,9 @@ fn setup(name: &str, task: &str) -> Result<(TrainConfig, EnvDims)> {
     // `piper train --preset reduced` runs them (networks, batch, replay,
     // CrossQ's goal-error inputs); the others set widths and batch alone.
     let reduced = |algo: Algo| -> Result<(TrainConfig, EnvDims)> {
-        if !matches!(
-            task,
-            "FetchPush-v4" | "FetchSlide-v4" | "FetchPickAndPlace-v4"
-        ) {
-            bail!(
-                "--task {task}: the reduced configurations are those of FetchPush-v4, \
-                 FetchSlide-v4 or FetchPickAndPlace-v4"
-            );
+        let id: TaskId = task.parse().map_err(|e| anyhow!("--task: {e}"))?;
+        if !id.kind.has_object() {
+            bail!("--task {task}: the reduced configurations are those of a task with an object");
         }
         let mut cfg = crate::train::preset::resolve(task, algo, "reduced")?;
         cfg.run.algo = algo;
